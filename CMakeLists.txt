@@ -1,0 +1,81 @@
+cmake_minimum_required(VERSION 3.25)
+project(imfphd VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "Multi-target tracking under non-Gaussian noise: IMF-GM-PHD and baselines")
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(IMFPHD_WERROR "Treat warnings as errors" OFF)
+option(IMFPHD_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(IMFPHD_BUILD_TESTS "Build the test suite" ON)
+option(IMFPHD_BUILD_BENCH "Build the Google Benchmarks" ON)
+option(IMFPHD_BUILD_APPS "Build the imfphd command line" ON)
+option(IMFPHD_FUZZ "Build libFuzzer targets (clang only)" OFF)
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(Threads REQUIRED)
+find_package(TBB QUIET)
+find_package(tomlplusplus REQUIRED)  # header-only: a build dependency, not a consumer's
+
+add_library(imfphd_warnings INTERFACE)
+target_compile_options(imfphd_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
+                       -Wno-sign-conversion $<$<BOOL:${IMFPHD_WERROR}>:-Werror>)
+if(IMFPHD_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# Library: every source under src/ belongs to it.
+file(GLOB_RECURSE IMFPHD_SOURCES CONFIGURE_DEPENDS src/*.cpp)
+add_library(imfphd ${IMFPHD_SOURCES})
+add_library(imfphd::imfphd ALIAS imfphd)
+target_include_directories(imfphd PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                                         $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(imfphd PUBLIC Eigen3::Eigen Threads::Threads
+                      PRIVATE $<BUILD_INTERFACE:imfphd_warnings> $<BUILD_INTERFACE:tomlplusplus::tomlplusplus>)
+if(TBB_FOUND)
+  target_link_libraries(imfphd PRIVATE TBB::tbb)
+  target_compile_definitions(imfphd PRIVATE IMFPHD_HAVE_TBB=1)
+endif()
+set_target_properties(imfphd PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME imfphd)
+
+if(IMFPHD_BUILD_APPS)
+  find_package(CLI11 CONFIG REQUIRED)
+  find_package(nlohmann_json 3 REQUIRED)
+  file(GLOB_RECURSE IMFPHD_APP_LIB_SOURCES CONFIGURE_DEPENDS apps/lib/*.cpp)
+  add_library(imfphd_cli STATIC ${IMFPHD_APP_LIB_SOURCES})
+  target_include_directories(imfphd_cli PUBLIC apps/lib)
+  target_link_libraries(imfphd_cli PUBLIC imfphd CLI11::CLI11 nlohmann_json::nlohmann_json
+                        PRIVATE imfphd_warnings)
+  add_executable(imfphd_app apps/main.cpp)
+  set_target_properties(imfphd_app PROPERTIES OUTPUT_NAME imfphd)
+  target_link_libraries(imfphd_app PRIVATE imfphd_cli imfphd_warnings)
+  install(TARGETS imfphd_app RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()
+
+install(TARGETS imfphd EXPORT imfphdTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY include/imfphd DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT imfphdTargets NAMESPACE imfphd:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/imfphd)
+configure_package_config_file(cmake/imfphdConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/imfphdConfig.cmake
+                              INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/imfphd)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/imfphdConfigVersion.cmake
+                                 COMPATIBILITY SameMajorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/imfphdConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/imfphdConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/imfphd)
+
+if(IMFPHD_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(IMFPHD_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+if(IMFPHD_FUZZ)
+  add_subdirectory(fuzz)
+endif()

@@ -1,0 +1,25 @@
+#pragma once
+// The simulation stages: scenario -> truth -> measurements (Vo's gen_truth / gen_meas).
+#include <cstdint>
+
+#include "imfphd/sim/random.hpp"
+#include "imfphd/sim/scenario.hpp"
+#include "imfphd/sim/truth.hpp"
+
+namespace imfphd {
+
+// Noiseless truth: each target moves by motion.F from its state at birth.
+Truth generate_truth(const Scenario& scenario);
+
+// One scan's measurements per live target (detected with p_D, noise from the true mixture,
+// one mode per measurement) followed by Poisson clutter uniform on the clutter region.
+MeasurementHistory generate_measurements(const Scenario& scenario, const Truth& truth, Rng& rng);
+
+// A whole simulated run with the generator seeded from derive_seed(master_seed, run).
+struct SimulatedRun {
+  Truth truth;
+  MeasurementHistory measurements;
+};
+SimulatedRun simulate_run(const Scenario& scenario, std::uint64_t master_seed, std::uint64_t run);
+
+}  // namespace imfphd
