@@ -20,11 +20,15 @@ include(CMakePackageConfigHelpers)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
 find_package(TBB QUIET)
-find_package(tomlplusplus REQUIRED)  # header-only: a build dependency, not a consumer's
+# toml++ is used header-only (its Debian package also ships a shared library we do not link),
+# so it is a build dependency only, not one of the installed package's.
+find_path(TOMLPP_INCLUDE_DIR toml++/toml.h REQUIRED)
 
 add_library(imfphd_warnings INTERFACE)
 target_compile_options(imfphd_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
-                       -Wno-sign-conversion $<$<BOOL:${IMFPHD_WERROR}>:-Werror>)
+                       -Wno-sign-conversion $<$<BOOL:${IMFPHD_WERROR}>:-Werror>
+                       # GCC 12 reports -Wrestrict inside libstdc++'s std::string at -O3 (a known false positive).
+                       $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>)
 if(IMFPHD_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)
@@ -37,7 +41,8 @@ add_library(imfphd::imfphd ALIAS imfphd)
 target_include_directories(imfphd PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
                                          $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(imfphd PUBLIC Eigen3::Eigen Threads::Threads
-                      PRIVATE $<BUILD_INTERFACE:imfphd_warnings> $<BUILD_INTERFACE:tomlplusplus::tomlplusplus>)
+                      PRIVATE $<BUILD_INTERFACE:imfphd_warnings>)
+target_include_directories(imfphd SYSTEM PRIVATE ${TOMLPP_INCLUDE_DIR})
 if(TBB_FOUND)
   target_link_libraries(imfphd PRIVATE TBB::tbb)
   target_compile_definitions(imfphd PRIVATE IMFPHD_HAVE_TBB=1)

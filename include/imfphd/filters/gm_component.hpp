@@ -1,0 +1,31 @@
+#pragma once
+// One Gaussian term w N(x; m, P) of a PHD intensity, with its track label and, for IMF-GM-PHD
+// under a non-default model transition matrix, its per-model probabilities and moments.
+#include <vector>
+
+#include "imfphd/core/types.hpp"
+#include "imfphd/gaussian/kalman.hpp"
+
+namespace imfphd {
+
+template <int NX>
+struct ModelMoments {
+  double theta = 0.0;  // model probability theta_u
+  StateVector<NX> m;
+  StateCovariance<NX> P;
+};
+
+template <int NX>
+struct GmComponent {
+  double w = 0.0;
+  StateVector<NX> m;
+  StateCovariance<NX> P;
+  Label label = kNoLabel;
+  // Empty except in IMF-GM-PHD with a non-default transition matrix (ALGORITHMS.md 3, step 5).
+  std::vector<ModelMoments<NX>> models;
+};
+
+// The dynamic-size component, as the library's public API hands it out.
+using IntensityComponent = GmComponent<Eigen::Dynamic>;
+
+}  // namespace imfphd

@@ -1,0 +1,79 @@
+#pragma once
+// Kalman predict and update for linear-Gaussian models, written for any Eigen sizes so the
+// filters can use fixed-size types for the common 4-state / 2-measurement model.
+#include <Eigen/Dense>
+#include <cmath>
+
+#include "imfphd/gaussian/gaussian.hpp"
+
+namespace imfphd {
+
+template <int NX>
+using StateVector = Eigen::Matrix<double, NX, 1>;
+template <int NX>
+using StateCovariance = Eigen::Matrix<double, NX, NX>;
+template <int NZ>
+using MeasurementVector = Eigen::Matrix<double, NZ, 1>;
+template <int NZ>
+using MeasurementCovariance = Eigen::Matrix<double, NZ, NZ>;
+template <int NZ, int NX>
+using MeasurementMatrix = Eigen::Matrix<double, NZ, NX>;
+template <int NX, int NZ>
+using GainMatrix = Eigen::Matrix<double, NX, NZ>;
+
+// m <- F m, P <- F P F' + Q (kept exactly symmetric).
+template <int NX>
+void kalman_predict(StateVector<NX>& m, StateCovariance<NX>& P, const StateCovariance<NX>& F,
+                    const StateCovariance<NX>& Q) {
+  m = F * m;
+  P = F * P * F.transpose() + Q;
+  symmetrize(P);
+}
+
+// Everything the update of one predicted Gaussian under one noise model (mu, R) needs, computed
+// once and shared by every measurement: predicted measurement eta = H m + mu, innovation
+// covariance S (through its Cholesky factor), gain K and the Joseph-form posterior covariance.
+template <int NX, int NZ>
+struct UpdateTerms {
+  MeasurementVector<NZ> eta;
+  MeasurementCovariance<NZ> S_inv;
+  GainMatrix<NX, NZ> K;
+  StateCovariance<NX> P_post;
+  double log_norm = 0.0;  // -(nz log 2 pi + log det S) / 2
+  bool valid = false;     // false if S was not positive definite (the component is not updated)
+
+  // Squared Mahalanobis distance of z from eta under S.
+  double distance_squared(const MeasurementVector<NZ>& z) const {
+    const MeasurementVector<NZ> nu = z - eta;
+    return nu.dot(S_inv * nu);
+  }
+  double log_likelihood_at(double d2) const { return log_norm - 0.5 * d2; }
+};
+
+template <int NX, int NZ>
+UpdateTerms<NX, NZ> kalman_update_terms(const StateVector<NX>& m, const StateCovariance<NX>& P,
+                                        const MeasurementMatrix<NZ, NX>& H, const MeasurementVector<NZ>& mu,
+                                        const MeasurementCovariance<NZ>& R) {
+  UpdateTerms<NX, NZ> t;
+  t.eta = H * m + mu;
+  const GainMatrix<NX, NZ> PHt = P * H.transpose();
+  MeasurementCovariance<NZ> S = H * PHt + R;
+  symmetrize(S);
+  const Eigen::LLT<MeasurementCovariance<NZ>> llt(S);
+  if (llt.info() != Eigen::Success) return t;
+  const auto nz = static_cast<double>(S.rows());
+  double log_det = 0.0;
+  for (Eigen::Index i = 0; i < S.rows(); ++i) log_det += std::log(llt.matrixLLT()(i, i));
+  t.log_norm = -0.5 * (nz * kLogTwoPi + 2.0 * log_det);
+  t.S_inv = llt.solve(MeasurementCovariance<NZ>::Identity(S.rows(), S.cols()));
+  symmetrize(t.S_inv);
+  t.K = PHt * t.S_inv;
+  // Joseph form: (I - K H) P (I - K H)' + K R K' stays symmetric positive definite under round-off.
+  const StateCovariance<NX> I_KH = StateCovariance<NX>::Identity(P.rows(), P.cols()) - t.K * H;
+  t.P_post = I_KH * P * I_KH.transpose() + t.K * R * t.K.transpose();
+  symmetrize(t.P_post);
+  t.valid = t.S_inv.allFinite() && t.P_post.allFinite();
+  return t;
+}
+
+}  // namespace imfphd

@@ -1,0 +1,66 @@
+#include "imfphd/sim/simulate.hpp"
+
+#include <algorithm>
+#include <random>
+
+namespace imfphd {
+
+Truth generate_truth(const Scenario& scenario) {
+  Truth truth;
+  truth.scans.resize(static_cast<std::size_t>(scenario.scans));
+  const Matrix& F = scenario.model.motion.F;
+  for (const auto& target : scenario.targets) {
+    Vector x = target.initial_state;
+    for (int k = target.born; k <= target.dies; ++k) {
+      truth.scans[static_cast<std::size_t>(k - 1)].push_back({target.id, x});
+      x = F * x;
+    }
+  }
+  return truth;
+}
+
+MeasurementHistory generate_measurements(const Scenario& scenario, const Truth& truth, Rng& rng) {
+  const auto& sensor = scenario.model.measurement;
+  const auto& clutter = scenario.model.clutter;
+  const MixtureSampler noise(sensor.noise);
+  const Eigen::Index nz = sensor.dim();
+
+  std::vector<double> box_cumulative;
+  double volume = 0.0;
+  for (const auto& box : clutter.region.boxes) box_cumulative.push_back(volume += box.volume());
+
+  MeasurementHistory history;
+  history.scans.reserve(truth.scans.size());
+  for (const auto& live : truth.scans) {
+    std::vector<Vector> Z;
+    for (const auto& target : live)
+      if (uniform01(rng) < sensor.p_D) Z.push_back(sensor.H * target.x + noise(rng));
+    std::poisson_distribution<long> count(clutter.rate);
+    const long clutter_count = clutter.rate > 0.0 ? count(rng) : 0;
+    for (long c = 0; c < clutter_count; ++c) {
+      const double pick = uniform01(rng) * volume;
+      const auto b = std::min<std::size_t>(
+          static_cast<std::size_t>(std::upper_bound(box_cumulative.begin(), box_cumulative.end(), pick) -
+                                   box_cumulative.begin()),
+          box_cumulative.size() - 1);
+      const Box& box = clutter.region.boxes[b];
+      Vector z(nz);
+      for (Eigen::Index i = 0; i < nz; ++i) z[i] = box.lower[i] + uniform01(rng) * (box.upper[i] - box.lower[i]);
+      Z.push_back(z);
+    }
+    MeasurementSet scan(nz, static_cast<Eigen::Index>(Z.size()));
+    for (std::size_t j = 0; j < Z.size(); ++j) scan.col(static_cast<Eigen::Index>(j)) = Z[j];
+    history.scans.push_back(std::move(scan));
+  }
+  return history;
+}
+
+SimulatedRun simulate_run(const Scenario& scenario, std::uint64_t master_seed, std::uint64_t run) {
+  Rng rng(derive_seed(master_seed, run));
+  SimulatedRun out;
+  out.truth = generate_truth(scenario);
+  out.measurements = generate_measurements(scenario, out.truth, rng);
+  return out;
+}
+
+}  // namespace imfphd
