@@ -67,8 +67,10 @@ struct GmModel {
     g.transition.resize(L, L);
     for (Eigen::Index l = 0; l < L; ++l)
       for (Eigen::Index u = 0; u < L; ++u) g.transition(l, u) = g.noise[static_cast<std::size_t>(u)].delta;
+    // A matrix the user gives always runs the general path (per-model moments carried over
+    // scans), even if it equals the default: that is how the default path is checked.
     if (model.imf.transition) {
-      g.default_transition = (*model.imf.transition - g.transition).cwiseAbs().maxCoeff() == 0.0;
+      g.default_transition = false;
       g.transition = *model.imf.transition;
     }
     return g;

@@ -1,0 +1,6 @@
+cmake_minimum_required(VERSION 3.25)
+project(imfphd_consumer LANGUAGES CXX)
+set(CMAKE_CXX_STANDARD 20)
+find_package(imfphd 0.1 REQUIRED)
+add_executable(track_paper track_paper.cpp)
+target_link_libraries(track_paper PRIVATE imfphd::imfphd)

@@ -1,0 +1,16 @@
+#pragma once
+// Noise samples for mixture fitting: CSV with one column per measurement axis and one row per
+// sample. A header line (any non-numeric first row) is optional.
+#include <filesystem>
+#include <istream>
+#include <string>
+
+#include "imfphd/core/types.hpp"
+
+namespace imfphd {
+
+// Returns the samples as an N x d matrix; ParseError with line and column on bad input.
+Matrix read_samples_csv(const std::filesystem::path& path);
+Matrix read_samples_csv(std::istream& in, const std::string& source);
+
+}  // namespace imfphd

@@ -1,0 +1,134 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "imfphd/filters/phd_filter.hpp"
+#include "imfphd/gaussian/gaussian.hpp"
+#include "imfphd/sim/scenario.hpp"
+
+namespace imfphd {
+namespace {
+
+// A model with no births, so the intensity is exactly the prior we set.
+TrackingModel single_target_model(double p_D, double kappa_rate) {
+  TrackingModel model = paper_scenario().model;
+  model.birth.components.clear();
+  model.measurement.p_D = p_D;
+  model.measurement.noise = GaussianMixture::single(Vector::Zero(2), Matrix::Identity(2, 2) * 4.0);
+  model.clutter.rate = kappa_rate;
+  model.reduction.prune_threshold = 0.0;
+  model.reduction.merge_threshold = 0.0;
+  model.gating.enabled = false;
+  return model;
+}
+
+TEST(GmPhd, OneComponentOneMeasurementUpdateMatchesClosedForm) {
+  const TrackingModel model = single_target_model(0.9, 5.0);
+  auto filter = make_gm_filter(FilterKind::kGmPhdMatched, model);
+  IntensityComponent prior;
+  prior.w = 0.7;
+  prior.m = Vector{{10.0, 1.0, 20.0, -1.0}};
+  prior.P = Vector{{9.0, 1.0, 16.0, 2.0}}.asDiagonal();
+  prior.P(0, 1) = prior.P(1, 0) = 0.5;
+  filter->set_intensity({prior});
+  MeasurementSet Z(2, 1);
+  Z << 12.5, 17.0;
+  filter->update(Z);
+  const auto post = filter->intensity();
+  ASSERT_EQ(post.size(), 2u);
+
+  // Independent closed form, written out with inverses rather than the library's Cholesky path.
+  const Matrix& H = model.measurement.H;
+  const Matrix R = 4.0 * Matrix::Identity(2, 2);
+  const Matrix S = H * prior.P * H.transpose() + R;
+  const Matrix K = prior.P * H.transpose() * S.inverse();
+  const Vector nu = Z.col(0) - H * prior.m;
+  const double q = std::exp(-0.5 * nu.dot(S.inverse() * nu)) / (2.0 * M_PI * std::sqrt(S.determinant()));
+  const double kappa = 5.0 / (200.0 * 200.0);
+  const double w = 0.9 * 0.7 * q / (kappa + 0.9 * 0.7 * q);
+  const Vector m = prior.m + K * nu;
+  const Matrix P = (Matrix::Identity(4, 4) - K * H) * prior.P;
+
+  EXPECT_NEAR(post[0].w, 0.1 * 0.7, 1e-15) << "missed-detection term";
+  EXPECT_LT((post[0].m - prior.m).norm(), 1e-15);
+  EXPECT_NEAR(post[1].w, w, 1e-12 * w);
+  EXPECT_LT((post[1].m - m).norm(), 1e-10);
+  EXPECT_LT((post[1].P - P).norm(), 1e-10);
+  EXPECT_EQ(post[1].label, post[0].label);
+}
+
+TEST(GmPhd, GatingDropsPairsOutsideTheChiSquareGate) {
+  TrackingModel model = single_target_model(0.9, 5.0);
+  model.gating.enabled = true;
+  model.gating.probability = 0.999;
+  auto filter = make_gm_filter(FilterKind::kGmPhdMatched, model);
+  IntensityComponent prior;
+  prior.w = 1.0;
+  prior.m = Vector::Zero(4);
+  prior.P = Matrix::Identity(4, 4);
+  filter->set_intensity({prior});
+  // S = I + 4 I = 5 I; gate 13.8155 -> radius sqrt(5 * 13.8155) = 8.31.
+  MeasurementSet Z(2, 2);
+  Z << 8.2, 8.5, 0.0, 0.0;
+  filter->update(Z);
+  EXPECT_EQ(filter->intensity().size(), 2u) << "missed term plus the one gated pair";
+  EXPECT_NEAR(chi2_inverse_cdf(0.999, 2), 13.815510557964274, 1e-9);
+  EXPECT_NEAR(chi2_inverse_cdf(0.999, 3), 16.266236196238129, 1e-7);
+}
+
+TEST(GmPhd, BirthsGetFreshLabelsAndUpdatesInheritThem) {
+  TrackingModel model = paper_scenario().model;
+  model.measurement.noise = GaussianMixture::single(Vector::Zero(2), Matrix::Identity(2, 2));
+  auto filter = make_gm_filter(FilterKind::kGmPhdMatched, model);
+  filter->predict();
+  auto predicted = filter->intensity();
+  ASSERT_EQ(predicted.size(), 4u);
+  for (std::size_t i = 0; i < 4; ++i) EXPECT_EQ(predicted[i].label, static_cast<Label>(i + 1));
+  MeasurementSet Z(2, 1);
+  Z << 20.0, 20.0;
+  filter->update(Z);
+  for (const auto& c : filter->intensity()) EXPECT_GE(c.label, 1);
+  filter->reduce();
+  const auto estimates = filter->extract();
+  ASSERT_EQ(estimates.size(), 1u);
+  EXPECT_EQ(estimates[0].label, 1);
+  filter->predict();
+  const auto next = filter->intensity();
+  EXPECT_EQ(next.back().label, 8) << "the next scan's births get new labels";
+}
+
+TEST(GmPhd, ExtractionGivesRoundedCopies) {
+  TrackingModel model = single_target_model(0.9, 5.0);
+  auto filter = make_gm_filter(FilterKind::kGmPhdMatched, model);
+  IntensityComponent a, b, c;
+  a.w = 2.4;
+  b.w = 0.51;
+  c.w = 0.5;
+  for (auto* x : {&a, &b, &c}) {
+    x->m = Vector::Zero(4);
+    x->P = Matrix::Identity(4, 4);
+  }
+  filter->set_intensity({a, b, c});
+  EXPECT_EQ(filter->extract().size(), 3u);
+}
+
+TEST(GmPhd, ZeroClutterAndFarMeasurementGiveNoNaN) {
+  TrackingModel model = single_target_model(1.0, 0.0);
+  model.measurement.noise = GaussianMixture::single(Vector::Zero(2), 1e-10 * Matrix::Identity(2, 2));
+  auto filter = make_gm_filter(FilterKind::kGmPhdMatched, model);
+  IntensityComponent prior;
+  prior.w = 1.0;
+  prior.m = Vector::Zero(4);
+  prior.P = 1e-8 * Matrix::Identity(4, 4);
+  filter->set_intensity({prior});
+  MeasurementSet Z(2, 1);
+  Z << 1e6, -1e6;
+  filter->update(Z);
+  for (const auto& comp : filter->intensity()) {
+    EXPECT_TRUE(std::isfinite(comp.w));
+    EXPECT_TRUE(comp.m.allFinite());
+  }
+}
+
+}  // namespace
+}  // namespace imfphd

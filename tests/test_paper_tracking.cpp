@@ -1,0 +1,54 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "imfphd/filters/phd_filter.hpp"
+#include "imfphd/metrics/run_metrics.hpp"
+#include "imfphd/sim/simulate.hpp"
+
+namespace imfphd {
+namespace {
+
+struct Score {
+  double ospa = 0.0;
+  double cardinality_error = 0.0;  // mean over scans of |estimated - true|
+};
+
+Score score(FilterKind kind, int runs) {
+  const Scenario s = paper_scenario();
+  Score out;
+  for (int r = 0; r < runs; ++r) {
+    const auto sim = simulate_run(s, 2024, static_cast<std::uint64_t>(r));
+    const auto filter = make_filter(kind, s.model);  // oracle noise mixture
+    const auto metrics = evaluate_run(sim.truth, run_filter(*filter, sim.measurements));
+    out.ospa += metrics.mean.ospa / runs;
+    double card = 0.0;
+    for (const auto& scan : metrics.scans) card += std::abs(scan.estimated_cardinality - scan.true_cardinality);
+    out.cardinality_error += card / static_cast<double>(metrics.scans.size()) / runs;
+  }
+  return out;
+}
+
+// An empty estimate scores c = 20 on every scan with a live target (all 100 here). A filter that
+// follows the targets scores far lower: an independent implementation of section 2 gives about
+// 7.1 for gmphd-matched; we require < 10 (half of the empty estimate's score, with a margin for
+// 10-run sampling noise) and a mean cardinality error below 0.6 targets per scan (the dominant
+// error is the few-scan delay confirming births and deaths).
+TEST(PaperTracking, MatchedGmPhdFollowsTheTargets) {
+  const Score s = score(FilterKind::kGmPhdMatched, 10);
+  EXPECT_LT(s.ospa, 10.0);
+  EXPECT_GT(s.ospa, 4.0) << "better than the exact mixture filter would mean a scoring bug";
+  EXPECT_LT(s.cardinality_error, 0.6);
+}
+
+// The nominal filter (R = 0.01 I) rejects the 30 % outlier measurements, so it loses tracks
+// often: worse than matched (about 11.1 against 7.1 in an independent implementation).
+TEST(PaperTracking, NominalGmPhdIsWorseThanMatched) {
+  const Score nominal = score(FilterKind::kGmPhdNominal, 10);
+  const Score matched = score(FilterKind::kGmPhdMatched, 10);
+  EXPECT_GT(nominal.ospa, matched.ospa + 1.0);
+  EXPECT_LT(nominal.ospa, 16.0);
+}
+
+}  // namespace
+}  // namespace imfphd

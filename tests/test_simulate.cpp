@@ -1,0 +1,105 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "imfphd/sim/simulate.hpp"
+
+namespace imfphd {
+namespace {
+
+TEST(PaperScenario, TruthMatchesTheTableOfAlgorithmsSection8) {
+  const Scenario s = paper_scenario();
+  const Truth truth = generate_truth(s);
+  ASSERT_EQ(truth.scan_count(), 100);
+  struct Row { int id, born, dies; double px, vx, py, vy; };
+  const Row table[] = {{1, 1, 70, 20, 1.5, 20, 1.0}, {2, 1, 100, 180, -1.0, 30, 1.4},
+                       {3, 20, 100, 30, 1.3, 170, -1.2}, {4, 40, 100, 100, 0.2, 20, 1.5}};
+  for (int k = 1; k <= 100; ++k) {
+    std::size_t live = 0;
+    for (const auto& r : table) {
+      if (k < r.born || k > r.dies) continue;
+      ++live;
+      const double t = k - r.born;
+      bool found = false;
+      for (const auto& target : truth.at(k)) {
+        if (target.id != r.id) continue;
+        found = true;
+        EXPECT_NEAR(target.x[0], r.px + r.vx * t, 1e-9);
+        EXPECT_NEAR(target.x[1], r.vx, 1e-12);
+        EXPECT_NEAR(target.x[2], r.py + r.vy * t, 1e-9);
+        EXPECT_NEAR(target.x[3], r.vy, 1e-12);
+      }
+      EXPECT_TRUE(found) << "target " << r.id << " at scan " << k;
+    }
+    EXPECT_EQ(truth.at(k).size(), live) << "scan " << k;
+  }
+}
+
+TEST(PaperScenario, MeanMeasurementCountIsDetectedTargetsPlusClutter) {
+  const Scenario s = paper_scenario();
+  const int runs = 200;
+  double total = 0.0;
+  double expected = 0.0;
+  for (int run = 0; run < runs; ++run) {
+    const auto sim = simulate_run(s, 99, static_cast<std::uint64_t>(run));
+    for (int k = 1; k <= s.scans; ++k) {
+      total += static_cast<double>(sim.measurements.at(k).cols());
+      expected += s.model.measurement.p_D * static_cast<double>(sim.truth.at(k).size()) + s.model.clutter.rate;
+    }
+  }
+  // Per scan the count has variance ~ 10 (Poisson clutter) + n p(1-p); over 20,000 scans the
+  // mean's standard error is about sqrt(10.1 / 20000) = 0.022 per scan; allow 5 sigma.
+  const double scans = runs * s.scans;
+  EXPECT_NEAR(total / scans, expected / scans, 5.0 * std::sqrt(10.1 / scans));
+}
+
+TEST(PaperScenario, SameSeedAndRunGiveTheSameMeasurementsAndRunsDiffer) {
+  const Scenario s = paper_scenario();
+  const auto a = simulate_run(s, 7, 3), b = simulate_run(s, 7, 3), c = simulate_run(s, 7, 4);
+  ASSERT_EQ(a.measurements.scan_count(), 100);
+  bool differs = false;
+  for (int k = 1; k <= 100; ++k) {
+    EXPECT_EQ(a.measurements.at(k), b.measurements.at(k));
+    differs = differs || a.measurements.at(k).cols() != c.measurements.at(k).cols() ||
+              a.measurements.at(k) != c.measurements.at(k);
+  }
+  EXPECT_TRUE(differs);
+}
+
+TEST(PaperScenario, NoiseModesAreSharedByBothCoordinates) {
+  Scenario s = paper_scenario();
+  s.model.clutter.rate = 0.0;
+  s.model.measurement.p_D = 1.0;
+  int small = 0, both_small = 0;
+  for (int run = 0; run < 20; ++run) {
+    const auto sim = simulate_run(s, 1, static_cast<std::uint64_t>(run));
+    for (int k = 1; k <= s.scans; ++k)
+      for (Eigen::Index i = 0; i < sim.measurements.at(k).cols(); ++i) {
+        const Vector r = sim.measurements.at(k).col(i) - s.model.measurement.H * sim.truth.at(k)[static_cast<std::size_t>(i)].x;
+        const bool sx = std::abs(r[0]) < 0.5, sy = std::abs(r[1]) < 0.5;
+        small += sx;
+        both_small += sx && sy;
+      }
+  }
+  // Joint mode: a small x-noise (inlier) almost always comes with a small y-noise.
+  EXPECT_GT(both_small, 0.95 * small);
+}
+
+TEST(Tiling, CopiesTargetsBirthsAndClutterAcrossANearSquareGrid) {
+  const Scenario base = paper_scenario();
+  const Scenario tiled = tile_scenario(base, 10);
+  EXPECT_EQ(tiled.targets.size(), 40u);
+  EXPECT_EQ(tiled.model.birth.components.size(), 40u);
+  EXPECT_EQ(tiled.model.clutter.region.boxes.size(), 10u);
+  EXPECT_DOUBLE_EQ(tiled.model.clutter.rate, 100.0);
+  EXPECT_EQ(tiled.model.reduction.max_components, 1000u);
+  EXPECT_DOUBLE_EQ(tiled.model.clutter.intensity(), base.model.clutter.intensity());
+  // 4 columns: tile 5 sits in column 1, row 1, so its first target is shifted by (200, 200).
+  EXPECT_DOUBLE_EQ(tiled.targets[20].initial_state[0], base.targets[0].initial_state[0] + 200.0);
+  EXPECT_DOUBLE_EQ(tiled.targets[20].initial_state[2], base.targets[0].initial_state[2] + 200.0);
+  EXPECT_DOUBLE_EQ(tiled.targets[20].initial_state[1], base.targets[0].initial_state[1]);
+  tiled.validate();
+}
+
+}  // namespace
+}  // namespace imfphd
