@@ -1,0 +1,47 @@
+#include "imfphd/metrics/ospa.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <string>
+
+#include "imfphd/core/error.hpp"
+#include "imfphd/metrics/assignment.hpp"
+
+namespace imfphd {
+
+Matrix pairwise_distances(const Matrix& X, const Matrix& Y) {
+  if (!X.allFinite() || !Y.allFinite()) throw InvalidArgument("metric: every point must be finite");
+  const Eigen::Index n = X.cols();
+  const Eigen::Index m = Y.cols();
+  if (n > 0 && m > 0 && X.rows() != Y.rows()) {
+    throw InvalidArgument("metric: point dimensions differ (" + std::to_string(X.rows()) + " vs " +
+                          std::to_string(Y.rows()) + ")");
+  }
+  Matrix D(n, m);
+  for (Eigen::Index j = 0; j < m; ++j) {
+    for (Eigen::Index i = 0; i < n; ++i) D(i, j) = (X.col(i) - Y.col(j)).norm();
+  }
+  return D;
+}
+
+OspaResult ospa(const Matrix& X, const Matrix& Y, double c, double p) {
+  if (!(c > 0.0) || !std::isfinite(c)) throw InvalidArgument("ospa: cut-off c must be finite and > 0");
+  if (!(p >= 1.0) || !std::isfinite(p)) throw InvalidArgument("ospa: order p must be finite and >= 1");
+  const Matrix D = pairwise_distances(X, Y);
+  const Eigen::Index n = X.cols();
+  const Eigen::Index m = Y.cols();
+  OspaResult result;
+  if (n == 0 && m == 0) return result;
+
+  const Matrix cost = D.unaryExpr([c, p](double d) { return std::pow(std::min(d, c), p); });
+  const double localisation_p_sum = solve_assignment(cost).cost;
+  const double max_nm = static_cast<double>(std::max(n, m));
+  const double cardinality_p_sum = std::pow(c, p) * static_cast<double>(std::abs(m - n));
+  result.localisation = std::pow(localisation_p_sum / max_nm, 1.0 / p);
+  result.cardinality = std::pow(cardinality_p_sum / max_nm, 1.0 / p);
+  result.distance = std::pow((localisation_p_sum + cardinality_p_sum) / max_nm, 1.0 / p);
+  return result;
+}
+
+}  // namespace imfphd

@@ -1,0 +1,188 @@
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <random>
+
+#include "imfphd/core/error.hpp"
+#include "imfphd/metrics/gospa.hpp"
+
+namespace imfphd {
+namespace {
+
+Matrix random_points(std::mt19937& rng, int dim, int count, double half_width) {
+  std::uniform_real_distribution<double> u(-half_width, half_width);
+  Matrix P(dim, count);
+  for (int j = 0; j < count; ++j)
+    for (int r = 0; r < dim; ++r) P(r, j) = u(rng);
+  return P;
+}
+
+// The definition: every partial assignment gamma of pairs with d < c, each point at most once,
+// costing sum d^p + c^p / 2 (n + m - 2 |gamma|). Enumerated row by row.
+double brute_force_gospa_p(const Matrix& X, const Matrix& Y, double c, double p, int i,
+                           std::vector<bool>& used) {
+  const int n = static_cast<int>(X.cols());
+  const int m = static_cast<int>(Y.cols());
+  if (i == n) {
+    const auto free_y = std::count(used.begin(), used.end(), false);
+    return 0.5 * std::pow(c, p) * static_cast<double>(free_y);
+  }
+  // Row i unassigned: a missed target.
+  double best = 0.5 * std::pow(c, p) + brute_force_gospa_p(X, Y, c, p, i + 1, used);
+  for (int j = 0; j < m; ++j) {
+    const double d = (X.col(i) - Y.col(j)).norm();
+    if (used[static_cast<std::size_t>(j)] || !(d < c)) continue;
+    used[static_cast<std::size_t>(j)] = true;
+    best = std::min(best, std::pow(d, p) + brute_force_gospa_p(X, Y, c, p, i + 1, used));
+    used[static_cast<std::size_t>(j)] = false;
+  }
+  return best;
+}
+
+double brute_force_gospa(const Matrix& X, const Matrix& Y, double c, double p) {
+  std::vector<bool> used(static_cast<std::size_t>(Y.cols()), false);
+  return std::pow(brute_force_gospa_p(X, Y, c, p, 0, used), 1.0 / p);
+}
+
+TEST(Gospa, ZeroForEqualSetsAndForTwoEmptySets) {
+  std::mt19937 rng(11);
+  const Matrix X = random_points(rng, 2, 5, 100.0);
+  const GospaResult r = gospa(X, X, 20.0, 2.0);
+  EXPECT_NEAR(r.distance, 0.0, 1e-12);
+  EXPECT_EQ(r.assigned_count, 5);
+  EXPECT_EQ(r.missed_count, 0);
+  EXPECT_EQ(r.false_count, 0);
+  const GospaResult e = gospa(Matrix(2, 0), Matrix(2, 0), 20.0, 2.0);
+  EXPECT_EQ(e.distance, 0.0);
+  EXPECT_EQ(e.assigned_count + e.missed_count + e.false_count, 0);
+}
+
+TEST(Gospa, OneEmptySetCountsEveryPointAsMissedOrFalse) {
+  std::mt19937 rng(12);
+  const Matrix X = random_points(rng, 2, 3, 100.0);
+  const GospaResult missed = gospa(X, Matrix(2, 0), 10.0, 2.0);
+  EXPECT_EQ(missed.missed_count, 3);
+  EXPECT_EQ(missed.false_count, 0);
+  EXPECT_DOUBLE_EQ(missed.missed, 150.0);
+  EXPECT_DOUBLE_EQ(missed.distance, std::sqrt(150.0));
+  const GospaResult false_only = gospa(Matrix(), X, 10.0, 2.0);
+  EXPECT_EQ(false_only.missed_count, 0);
+  EXPECT_EQ(false_only.false_count, 3);
+  EXPECT_DOUBLE_EQ(false_only.false_targets, 150.0);
+}
+
+TEST(Gospa, KnownValueSplitsIntoParts) {
+  Matrix X(2, 2), Y(2, 1);
+  X << 0, 50, 0, 0;
+  Y << 1, 0;
+  const GospaResult r = gospa(X, Y, 10.0, 2.0);
+  EXPECT_DOUBLE_EQ(r.localisation, 1.0);
+  EXPECT_DOUBLE_EQ(r.missed, 50.0);
+  EXPECT_DOUBLE_EQ(r.false_targets, 0.0);
+  EXPECT_EQ(r.missed_count, 1);
+  EXPECT_EQ(r.false_count, 0);
+  EXPECT_DOUBLE_EQ(r.distance, std::sqrt(51.0));
+}
+
+TEST(Gospa, PartsAddUp) {
+  std::mt19937 rng(13);
+  for (double p : {1.0, 2.0, 3.0}) {
+    for (int t = 0; t < 40; ++t) {
+      const int n = t % 7;
+      const int m = (t * 3) % 8;
+      const Matrix X = random_points(rng, 2, n, 25.0);
+      const Matrix Y = random_points(rng, 2, m, 25.0);
+      const GospaResult r = gospa(X, Y, 20.0, p);
+      EXPECT_NEAR(std::pow(r.distance, p), r.localisation + r.missed + r.false_targets,
+                  1e-9 * std::pow(20.0, p) * (n + m + 1));
+      EXPECT_EQ(r.assigned_count + r.missed_count, n);
+      EXPECT_EQ(r.assigned_count + r.false_count, m);
+      EXPECT_DOUBLE_EQ(r.missed, 0.5 * std::pow(20.0, p) * r.missed_count);
+      EXPECT_DOUBLE_EQ(r.false_targets, 0.5 * std::pow(20.0, p) * r.false_count);
+      EXPECT_LT(r.localisation, std::pow(20.0, p) * r.assigned_count + 1e-9);
+    }
+  }
+}
+
+TEST(Gospa, EqualsBruteForceOverPartialAssignments) {
+  std::mt19937 rng(14);
+  for (double p : {1.0, 2.0}) {
+    for (int n = 0; n <= 5; ++n) {
+      for (int m = 0; m <= 5; ++m) {
+        for (int t = 0; t < 4; ++t) {
+          const Matrix X = random_points(rng, 2, n, 20.0);
+          const Matrix Y = random_points(rng, 2, m, 20.0);
+          EXPECT_NEAR(gospa(X, Y, 15.0, p).distance, brute_force_gospa(X, Y, 15.0, p), 1e-9)
+              << "n=" << n << " m=" << m << " p=" << p;
+        }
+      }
+    }
+  }
+}
+
+TEST(Gospa, AllPointsFarApartCountAsMissedAndFalse) {
+  for (double p : {1.0, 2.0}) {
+    for (int n = 0; n <= 4; ++n) {
+      for (int m = 0; m <= 4; ++m) {
+        Matrix X = Matrix::Zero(2, n), Y = Matrix::Zero(2, m);
+        for (int i = 0; i < n; ++i) X(0, i) = 100.0 * i;
+        for (int j = 0; j < m; ++j) Y(1, j) = 1000.0 + 100.0 * j;
+        const double c = 20.0;
+        const GospaResult r = gospa(X, Y, c, p);
+        EXPECT_NEAR(r.distance, std::pow(0.5 * std::pow(c, p) * (n + m), 1.0 / p), 1e-9);
+        EXPECT_EQ(r.missed_count, n);
+        EXPECT_EQ(r.false_count, m);
+        EXPECT_EQ(r.localisation, 0.0);
+      }
+    }
+  }
+}
+
+TEST(Gospa, PairAtExactlyTheCutoffIsUnassigned) {
+  Matrix X(1, 1), Y(1, 1);
+  X << 0.0;
+  Y << 10.0;
+  const GospaResult r = gospa(X, Y, 10.0, 1.0);
+  EXPECT_EQ(r.assigned_count, 0);
+  EXPECT_EQ(r.missed_count, 1);
+  EXPECT_EQ(r.false_count, 1);
+  EXPECT_DOUBLE_EQ(r.distance, 10.0);
+}
+
+TEST(Gospa, SwappingTheSetsSwapsMissedAndFalse) {
+  std::mt19937 rng(15);
+  for (int t = 0; t < 20; ++t) {
+    const Matrix X = random_points(rng, 2, t % 5, 30.0);
+    const Matrix Y = random_points(rng, 2, (t / 5) % 5, 30.0);
+    const GospaResult a = gospa(X, Y, 20.0, 1.0);
+    const GospaResult b = gospa(Y, X, 20.0, 1.0);
+    EXPECT_NEAR(a.distance, b.distance, 1e-10);
+    EXPECT_EQ(a.missed_count, b.false_count);
+    EXPECT_EQ(a.false_count, b.missed_count);
+  }
+}
+
+TEST(Gospa, SatisfiesTriangleInequality) {
+  std::mt19937 rng(16);
+  for (double p : {1.0, 2.0}) {
+    for (int t = 0; t < 100; ++t) {
+      const Matrix X = random_points(rng, 2, t % 6, 25.0);
+      const Matrix Y = random_points(rng, 2, (t / 6) % 6, 25.0);
+      const Matrix Z = random_points(rng, 2, (t * 7) % 6, 25.0);
+      EXPECT_LE(gospa(X, Z, 20.0, p).distance,
+                gospa(X, Y, 20.0, p).distance + gospa(Y, Z, 20.0, p).distance + 1e-9);
+    }
+  }
+}
+
+TEST(Gospa, RejectsInvalidArguments) {
+  const Matrix X = Matrix::Zero(2, 2);
+  EXPECT_THROW(gospa(X, X, 0.0, 1.0), InvalidArgument);
+  EXPECT_THROW(gospa(X, X, 10.0, 0.9), InvalidArgument);
+  EXPECT_THROW(gospa(X, Matrix::Zero(3, 2), 10.0, 1.0), InvalidArgument);
+}
+
+}  // namespace
+}  // namespace imfphd

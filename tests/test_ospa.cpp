@@ -1,0 +1,191 @@
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <random>
+
+#include "imfphd/core/error.hpp"
+#include "imfphd/metrics/ospa.hpp"
+
+namespace imfphd {
+namespace {
+
+Matrix random_points(std::mt19937& rng, int dim, int count, double half_width) {
+  std::uniform_real_distribution<double> u(-half_width, half_width);
+  Matrix P(dim, count);
+  for (int j = 0; j < count; ++j)
+    for (int r = 0; r < dim; ++r) P(r, j) = u(rng);
+  return P;
+}
+
+Matrix permute_columns(const Matrix& P, std::mt19937& rng) {
+  std::vector<int> order(static_cast<std::size_t>(P.cols()));
+  std::iota(order.begin(), order.end(), 0);
+  std::shuffle(order.begin(), order.end(), rng);
+  Matrix Q(P.rows(), P.cols());
+  for (int j = 0; j < P.cols(); ++j) Q.col(j) = P.col(order[static_cast<std::size_t>(j)]);
+  return Q;
+}
+
+// The definition, evaluated over every injective map of the smaller set into the larger one.
+double brute_force_ospa(const Matrix& X, const Matrix& Y, double c, double p) {
+  const Matrix& A = X.cols() <= Y.cols() ? X : Y;
+  const Matrix& B = X.cols() <= Y.cols() ? Y : X;
+  const int n = static_cast<int>(A.cols());
+  const int m = static_cast<int>(B.cols());
+  if (m == 0) return 0.0;
+  std::vector<int> pi(static_cast<std::size_t>(m));
+  std::iota(pi.begin(), pi.end(), 0);
+  double best = std::numeric_limits<double>::infinity();
+  do {
+    double sum = 0.0;
+    for (int i = 0; i < n; ++i) {
+      const double d = std::sqrt((A.col(i) - B.col(pi[static_cast<std::size_t>(i)])).squaredNorm());
+      sum += std::pow(std::min(d, c), p);
+    }
+    best = std::min(best, sum);
+  } while (std::next_permutation(pi.begin(), pi.end()));
+  return std::pow((best + std::pow(c, p) * (m - n)) / m, 1.0 / p);
+}
+
+TEST(Ospa, ZeroForEqualSets) {
+  std::mt19937 rng(1);
+  for (int n = 1; n <= 6; ++n) {
+    const Matrix X = random_points(rng, 2, n, 100.0);
+    const OspaResult r = ospa(X, permute_columns(X, rng), 20.0, 1.0);
+    EXPECT_NEAR(r.distance, 0.0, 1e-12);
+    EXPECT_NEAR(r.localisation, 0.0, 1e-12);
+    EXPECT_EQ(r.cardinality, 0.0);
+  }
+}
+
+TEST(Ospa, BothEmptyIsZero) {
+  const OspaResult r = ospa(Matrix(2, 0), Matrix(2, 0), 20.0, 2.0);
+  EXPECT_EQ(r.distance, 0.0);
+  EXPECT_EQ(r.localisation, 0.0);
+  EXPECT_EQ(r.cardinality, 0.0);
+  EXPECT_EQ(ospa(Matrix(), Matrix(), 5.0, 1.0).distance, 0.0);
+}
+
+TEST(Ospa, EqualsCutoffWhenOneSetIsEmpty) {
+  std::mt19937 rng(2);
+  for (double p : {1.0, 2.0, 3.5}) {
+    const Matrix X = random_points(rng, 2, 4, 100.0);
+    for (const OspaResult& r : {ospa(X, Matrix(2, 0), 20.0, p), ospa(Matrix(), X, 20.0, p)}) {
+      EXPECT_NEAR(r.distance, 20.0, 1e-12);
+      EXPECT_NEAR(r.cardinality, 20.0, 1e-12);
+      EXPECT_EQ(r.localisation, 0.0);
+    }
+  }
+}
+
+TEST(Ospa, KnownValueWithOneMissedPoint) {
+  Matrix X(2, 1), Y(2, 2);
+  X << 0, 0;
+  Y << 3, 100, 4, 0;
+  const OspaResult r = ospa(X, Y, 10.0, 1.0);  // (5 + 10) / 2
+  EXPECT_DOUBLE_EQ(r.distance, 7.5);
+  EXPECT_DOUBLE_EQ(r.localisation, 2.5);
+  EXPECT_DOUBLE_EQ(r.cardinality, 5.0);
+  const OspaResult r2 = ospa(X, Y, 10.0, 2.0);  // sqrt((25 + 100) / 2)
+  EXPECT_DOUBLE_EQ(r2.distance, std::sqrt(62.5));
+  EXPECT_DOUBLE_EQ(r2.localisation, std::sqrt(12.5));
+  EXPECT_DOUBLE_EQ(r2.cardinality, std::sqrt(50.0));
+}
+
+TEST(Ospa, InvariantUnderPermutationOfEitherSet) {
+  std::mt19937 rng(3);
+  for (int t = 0; t < 30; ++t) {
+    const Matrix X = random_points(rng, 2, 1 + t % 7, 40.0);
+    const Matrix Y = random_points(rng, 2, 1 + (t / 3) % 7, 40.0);
+    const OspaResult r = ospa(X, Y, 20.0, 2.0);
+    const OspaResult rx = ospa(permute_columns(X, rng), Y, 20.0, 2.0);
+    const OspaResult ry = ospa(X, permute_columns(Y, rng), 20.0, 2.0);
+    EXPECT_NEAR(rx.distance, r.distance, 1e-10);
+    EXPECT_NEAR(ry.distance, r.distance, 1e-10);
+    EXPECT_NEAR(rx.localisation, r.localisation, 1e-10);
+    EXPECT_NEAR(ry.cardinality, r.cardinality, 1e-10);
+  }
+}
+
+TEST(Ospa, IsSymmetric) {
+  std::mt19937 rng(4);
+  for (int t = 0; t < 30; ++t) {
+    const Matrix X = random_points(rng, 2, t % 6, 40.0);
+    const Matrix Y = random_points(rng, 2, (t / 2) % 6, 40.0);
+    EXPECT_NEAR(ospa(X, Y, 15.0, 1.0).distance, ospa(Y, X, 15.0, 1.0).distance, 1e-10);
+  }
+}
+
+TEST(Ospa, EqualsBruteForceMinimumOverPermutations) {
+  std::mt19937 rng(5);
+  for (double p : {1.0, 2.0}) {
+    for (int n = 0; n <= 7; ++n) {
+      for (int m = 0; m <= 7; ++m) {
+        const int trials = (n == 7 || m == 7) ? 2 : 4;
+        for (int t = 0; t < trials; ++t) {
+          // Width about twice the cut-off so that some pairs are cut and some are not.
+          const Matrix X = random_points(rng, 2, n, 20.0);
+          const Matrix Y = random_points(rng, 2, m, 20.0);
+          EXPECT_NEAR(ospa(X, Y, 15.0, p).distance, brute_force_ospa(X, Y, 15.0, p), 1e-9)
+              << "n=" << n << " m=" << m << " p=" << p;
+        }
+      }
+    }
+  }
+}
+
+TEST(Ospa, PartsCompose) {
+  std::mt19937 rng(6);
+  for (double p : {1.0, 2.0, 3.0}) {
+    for (int t = 0; t < 30; ++t) {
+      const Matrix X = random_points(rng, 2, t % 7, 30.0);
+      const Matrix Y = random_points(rng, 2, (t * 5) % 8, 30.0);
+      const OspaResult r = ospa(X, Y, 20.0, p);
+      EXPECT_NEAR(std::pow(r.distance, p), std::pow(r.localisation, p) + std::pow(r.cardinality, p),
+                  1e-9 * std::pow(20.0, p));
+      EXPECT_LE(r.distance, 20.0 + 1e-12);
+    }
+  }
+}
+
+TEST(Ospa, SatisfiesTriangleInequality) {
+  std::mt19937 rng(7);
+  for (double p : {1.0, 2.0, 3.0}) {
+    for (int t = 0; t < 100; ++t) {
+      const Matrix X = random_points(rng, 2, t % 6, 25.0);
+      const Matrix Y = random_points(rng, 2, (t / 6) % 6, 25.0);
+      const Matrix Z = random_points(rng, 2, (t * 7) % 6, 25.0);
+      const double xz = ospa(X, Z, 20.0, p).distance;
+      const double xy = ospa(X, Y, 20.0, p).distance;
+      const double yz = ospa(Y, Z, 20.0, p).distance;
+      EXPECT_LE(xz, xy + yz + 1e-9) << "p=" << p << " t=" << t;
+    }
+  }
+}
+
+TEST(Ospa, CutoffCapsEachPairDistance) {
+  Matrix X(2, 2), Y(2, 2);
+  X << 0, 1000, 0, 0;
+  Y << 1, 1000, 0, 1e6;  // second pair is 1e6 away: counts as c
+  const OspaResult r = ospa(X, Y, 10.0, 1.0);
+  EXPECT_DOUBLE_EQ(r.distance, (1.0 + 10.0) / 2.0);
+  EXPECT_EQ(r.cardinality, 0.0);
+}
+
+TEST(Ospa, RejectsInvalidArguments) {
+  const Matrix X = Matrix::Zero(2, 2);
+  EXPECT_THROW(ospa(X, X, 0.0, 1.0), InvalidArgument);
+  EXPECT_THROW(ospa(X, X, -1.0, 1.0), InvalidArgument);
+  EXPECT_THROW(ospa(X, X, 10.0, 0.5), InvalidArgument);
+  EXPECT_THROW(ospa(X, X, std::numeric_limits<double>::quiet_NaN(), 1.0), InvalidArgument);
+  EXPECT_THROW(ospa(X, Matrix::Zero(3, 1), 10.0, 1.0), InvalidArgument);
+  Matrix bad = X;
+  bad(0, 0) = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(ospa(bad, X, 10.0, 1.0), InvalidArgument);
+}
+
+}  // namespace
+}  // namespace imfphd
