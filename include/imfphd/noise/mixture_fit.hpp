@@ -1,0 +1,50 @@
+#pragma once
+// Fitting the measurement-noise Gaussian mixture p(r) = sum delta_l N(mu_l, R_l) to noise samples
+// by EM (ALGORITHMS.md section 6): k-means++ initialisation, restarts, a covariance floor, optional
+// zero means, and the number of components L chosen by BIC when it is not given.
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <utility>
+#include <vector>
+
+#include "imfphd/core/types.hpp"
+#include "imfphd/gaussian/gaussian_mixture.hpp"
+
+namespace imfphd {
+
+struct MixtureFitOptions {
+  std::optional<std::size_t> components;  // fixed L; empty means choose L in 1..max_components by BIC
+  std::size_t max_components = 4;         // L_max for BIC
+  bool zero_mean = false;                 // fix every mu_l = 0 (M-step: R_l = sum r x x' / sum r)
+  std::uint64_t seed = 1;                 // k-means++ draws; restart i of L uses derive_seed(seed, ...)
+  std::size_t restarts = 5;               // EM runs per L, from different seeds; the best log-likelihood wins
+  std::size_t max_iterations = 500;       // M-steps per run
+  // Converged when |logL_t - logL_{t-1}| <= tolerance * max(1, |logL_t|).
+  double tolerance = 1e-8;
+  // Relative: floor * s2 * I is added to every R_l, where s2 = trace(sample covariance) / d is the
+  // data's mean per-axis variance (s2 = 1 when the data have no spread). Relative keeps the fit
+  // independent of units; with s2 ~ 30 the default adds 3e-8, far below a 0.01-variance component.
+  double covariance_floor = 1e-9;
+};
+
+struct MixtureFit {
+  GaussianMixture mixture;  // components by descending weight
+  double log_likelihood = 0.0;
+  double bic = 0.0;            // -2 logL + p ln N, p = (L-1) + L d [unless zero_mean] + L d(d+1)/2
+  std::size_t iterations = 0;  // M-steps of the winning run
+  bool converged = false;      // the winning run met the tolerance within max_iterations
+  std::vector<std::pair<std::size_t, double>> bic_by_components;  // (L, BIC) for every L tried
+};
+
+// Fits a Gaussian mixture to `samples` (N x d, one row per sample). Deterministic for a given seed.
+// Throws InvalidArgument on d = 0, non-finite samples, N < L (d + 1) for the largest L tried, or bad
+// options. Components that lose their support (sum of responsibilities < d + 1) are re-seeded at
+// the worst-explained sample, and dropped if they collapse again, so the result may have fewer
+// components than asked for; it always passes GaussianMixture::validate().
+MixtureFit fit_mixture(const Matrix& samples, const MixtureFitOptions& options);
+
+// BIC's free-parameter count p for L components of dimension d.
+std::size_t mixture_parameter_count(std::size_t L, std::size_t d, bool zero_mean);
+
+}  // namespace imfphd

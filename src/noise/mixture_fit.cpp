@@ -1,0 +1,345 @@
+#include "imfphd/noise/mixture_fit.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+#include "imfphd/core/error.hpp"
+#include "imfphd/gaussian/gaussian.hpp"
+#include "imfphd/sim/random.hpp"
+
+namespace imfphd {
+
+namespace {
+
+constexpr double kNegInf = -std::numeric_limits<double>::infinity();
+// M-steps each restart gets before the most likely one is run on to convergence.
+constexpr std::size_t kScreeningIterations = 20;
+
+// What every EM run shares: the samples (N x d, so each coordinate is a contiguous column and the
+// steps below are vectorised passes over N), the floor and the spread used to re-seed.
+struct FitData {
+  Matrix X;
+  Eigen::Index d = 0;
+  Eigen::Index N = 0;
+  double floor = 0.0;  // absolute: covariance_floor * s2
+  Matrix spread;       // overall covariance (second moment about 0 under zero_mean), floored
+  bool zero_mean = false;
+};
+
+// Parameters of one run, with each R_l's Cholesky factor kept for the next E-step.
+struct Params {
+  std::vector<double> delta;
+  std::vector<Vector> mu;
+  std::vector<Matrix> R;
+  std::vector<Matrix> whiten;  // inverse of R_l's lower Cholesky factor
+  std::vector<double> log_det;
+
+  std::size_t size() const { return delta.size(); }
+};
+
+// One EM run between steps: parameters, the E-step that goes with them, and its bookkeeping.
+struct Run {
+  Params params;
+  Matrix resp;
+  Vector log_p;
+  double log_likelihood = kNegInf;
+  std::size_t reseeds_left = 0;
+  std::size_t iterations = 0;
+  bool converged = false;
+};
+
+// Stores R (after symmetrising and adding floor * I) and its factor. R + floor * I is SPD in exact
+// arithmetic; the growing jitter only guards against round-off in extreme data.
+void set_covariance(Params& params, std::size_t l, Matrix R, double floor) {
+  symmetrize(R);
+  const Eigen::Index d = R.rows();
+  double jitter = floor;
+  for (int attempt = 0; attempt < 30; ++attempt, jitter *= 10.0) {
+    Matrix candidate = R + jitter * Matrix::Identity(d, d);
+    const Eigen::LLT<Matrix> llt(candidate);
+    if (llt.info() == Eigen::Success) {
+      const Matrix L = llt.matrixL();
+      params.log_det[l] = 2.0 * L.diagonal().array().log().sum();
+      params.whiten[l] = L.triangularView<Eigen::Lower>().solve(Matrix::Identity(d, d));
+      params.R[l] = std::move(candidate);
+      return;
+    }
+  }
+  throw std::logic_error("fit_mixture: covariance could not be made positive definite");
+}
+
+void resize(Params& params, std::size_t L) {
+  params.delta.assign(L, 0.0);
+  params.mu.assign(L, Vector());
+  params.R.assign(L, Matrix());
+  params.whiten.assign(L, Matrix());
+  params.log_det.assign(L, 0.0);
+}
+
+void erase_component(Params& params, std::size_t l) {
+  const auto at = static_cast<std::ptrdiff_t>(l);
+  params.delta.erase(params.delta.begin() + at);
+  params.mu.erase(params.mu.begin() + at);
+  params.R.erase(params.R.begin() + at);
+  params.whiten.erase(params.whiten.begin() + at);
+  params.log_det.erase(params.log_det.begin() + at);
+}
+
+// E-step: r_nl = delta_l N(x_n; mu_l, R_l) / p(x_n), formed in the log domain (log-sum-exp over l).
+// Returns the log-likelihood; log_p(n) = log p(x_n).
+double e_step(const FitData& data, const Params& params, Matrix& resp, Vector& log_p) {
+  const auto L = static_cast<Eigen::Index>(params.size());
+  const Eigen::Index d = data.d;
+  resp.resize(data.N, L);
+  const double half_d_log_2pi = 0.5 * static_cast<double>(d) * kLogTwoPi;
+  Eigen::ArrayXd white(data.N), maha(data.N);
+  for (Eigen::Index l = 0; l < L; ++l) {
+    const auto ul = static_cast<std::size_t>(l);
+    const Matrix& W = params.whiten[ul];
+    const Vector c = W * params.mu[ul];
+    // Mahalanobis distance |W (x - mu)|^2, one whitened coordinate at a time.
+    maha.setZero();
+    for (Eigen::Index i = 0; i < d; ++i) {
+      white = -c[i] + W(i, 0) * data.X.col(0).array();
+      for (Eigen::Index j = 1; j <= i; ++j) white += W(i, j) * data.X.col(j).array();
+      maha += white.square();
+    }
+    const double constant = std::log(params.delta[ul]) - half_d_log_2pi - 0.5 * params.log_det[ul];
+    resp.col(l) = (constant - 0.5 * maha).matrix();
+  }
+  Eigen::ArrayXd row_max = resp.col(0).array();
+  for (Eigen::Index l = 1; l < L; ++l) row_max = row_max.max(resp.col(l).array());
+  Eigen::ArrayXd row_sum = Eigen::ArrayXd::Zero(data.N);
+  for (Eigen::Index l = 0; l < L; ++l) {
+    // exp(-700) ~ 1e-304 is already nothing next to the largest term (which is 1); the clamp keeps
+    // exp off libm's slow underflow path.
+    resp.col(l) = (resp.col(l).array() - row_max).max(-700.0).exp().matrix();
+    row_sum += resp.col(l).array();
+  }
+  log_p = (row_max + row_sum.log()).matrix();
+  const Eigen::ArrayXd inverse_sum = row_sum.inverse();
+  for (Eigen::Index l = 0; l < L; ++l) resp.col(l).array() *= inverse_sum;
+  return log_p.sum();
+}
+
+// M-step from responsibilities. A component whose support sum_n r_nl falls below d + 1 (too few
+// points for a full covariance) is re-seeded at the worst-explained sample not yet used, with the
+// overall spread, while `reseeds_left` lasts; after that it is dropped. `badness` ranks samples
+// (larger = worse explained). Returns true when the component set was changed by a re-seed or drop.
+bool m_step(const FitData& data, const Matrix& resp, Vector badness, Params& params,
+            std::size_t& reseeds_left) {
+  const auto L = static_cast<std::size_t>(resp.cols());
+  const Eigen::Index d = data.d;
+  resize(params, L);
+  const double min_support = static_cast<double>(d + 1);
+  const double N = static_cast<double>(data.N);
+  std::vector<std::size_t> collapsed;
+  Matrix centred(data.N, d);
+  Eigen::ArrayXd weighted(data.N);
+  for (std::size_t l = 0; l < L; ++l) {
+    const auto r = resp.col(static_cast<Eigen::Index>(l));
+    const double Nl = r.sum();
+    if (!(Nl >= min_support)) {
+      collapsed.push_back(l);
+      continue;
+    }
+    params.delta[l] = Nl / N;
+    Vector mu = Vector::Zero(d);
+    if (!data.zero_mean)
+      for (Eigen::Index i = 0; i < d; ++i) mu[i] = r.dot(data.X.col(i)) / Nl;
+    // R_l = sum r (x - mu)(x - mu)' / N_l, about mu_l = 0 under zero_mean.
+    Matrix R(d, d);
+    for (Eigen::Index i = 0; i < d; ++i) centred.col(i).array() = data.X.col(i).array() - mu[i];
+    for (Eigen::Index i = 0; i < d; ++i) {
+      weighted = r.array() * centred.col(i).array();
+      for (Eigen::Index j = 0; j <= i; ++j)
+        R(i, j) = R(j, i) = (weighted * centred.col(j).array()).sum() / Nl;
+    }
+    params.mu[l] = std::move(mu);
+    set_covariance(params, l, std::move(R), data.floor);
+  }
+  if (collapsed.empty()) return false;
+  std::vector<std::size_t> dropped;
+  for (const std::size_t l : collapsed) {
+    if (reseeds_left == 0) {
+      dropped.push_back(l);
+      continue;
+    }
+    --reseeds_left;
+    Eigen::Index worst = 0;
+    badness.maxCoeff(&worst);
+    badness[worst] = kNegInf;  // the next re-seed in this step takes another sample
+    params.delta[l] = 1.0 / static_cast<double>(L);
+    params.mu[l] = data.zero_mean ? Vector::Zero(data.d) : Vector(data.X.row(worst).transpose());
+    set_covariance(params, l, data.spread, data.floor);
+  }
+  for (auto it = dropped.rbegin(); it != dropped.rend(); ++it) erase_component(params, *it);
+  double total = 0.0;
+  for (const double w : params.delta) total += w;
+  for (double& w : params.delta) w /= total;
+  return true;
+}
+
+// k-means++ seeding (centres drawn with probability proportional to the squared distance to the
+// nearest centre chosen so far), then a hard assignment of every sample to its nearest centre.
+// `badness` receives each sample's squared distance to its centre.
+Matrix kmeanspp_assignment(const FitData& data, std::size_t L, Rng& rng, Vector& badness) {
+  const Eigen::Index N = data.N;
+  auto pick_uniform = [&]() {
+    return std::min(static_cast<Eigen::Index>(uniform01(rng) * static_cast<double>(N)), N - 1);
+  };
+  auto squared_distance_to = [&](Eigen::Index centre) {
+    Eigen::ArrayXd D = Eigen::ArrayXd::Zero(N);
+    for (Eigen::Index i = 0; i < data.d; ++i) D += (data.X.col(i).array() - data.X(centre, i)).square();
+    return D;
+  };
+  Eigen::ArrayXd D2 = squared_distance_to(pick_uniform());
+  Eigen::VectorXi nearest = Eigen::VectorXi::Zero(N);
+  for (std::size_t c = 1; c < L; ++c) {
+    const double total = D2.sum();
+    Eigen::Index next = 0;
+    if (total > 0.0) {
+      const double target = uniform01(rng) * total;
+      double cumulative = 0.0;
+      next = N - 1;
+      for (Eigen::Index n = 0; n < N; ++n) {
+        cumulative += D2[n];
+        if (cumulative > target && D2[n] > 0.0) {
+          next = n;
+          break;
+        }
+      }
+    } else {
+      next = pick_uniform();  // fewer distinct samples than centres: any will do
+    }
+    const Eigen::ArrayXd dist = squared_distance_to(next);
+    for (Eigen::Index n = 0; n < N; ++n) {
+      if (dist[n] < D2[n]) {
+        D2[n] = dist[n];
+        nearest[n] = static_cast<int>(c);
+      }
+    }
+  }
+  Matrix resp = Matrix::Zero(N, static_cast<Eigen::Index>(L));
+  for (Eigen::Index n = 0; n < N; ++n) resp(n, nearest[n]) = 1.0;
+  badness = D2.matrix();
+  return resp;
+}
+
+bool converged_by(double previous, double current, double tolerance) {
+  return std::abs(current - previous) <= tolerance * std::max(1.0, std::abs(current));
+}
+
+Run start_run(const FitData& data, std::size_t L, Rng& rng) {
+  Run run;
+  Vector badness;
+  const Matrix initial = kmeanspp_assignment(data, L, rng, badness);
+  run.reseeds_left = L;
+  m_step(data, initial, badness, run.params, run.reseeds_left);
+  run.log_likelihood = e_step(data, run.params, run.resp, run.log_p);
+  return run;
+}
+
+// EM steps until converged or `limit` M-steps in all.
+void advance(const FitData& data, Run& run, std::size_t limit, double tolerance) {
+  while (!run.converged && run.iterations < limit) {
+    const bool changed = m_step(data, run.resp, -run.log_p, run.params, run.reseeds_left);
+    ++run.iterations;
+    const double next = e_step(data, run.params, run.resp, run.log_p);
+    run.converged = !changed && converged_by(run.log_likelihood, next, tolerance);
+    run.log_likelihood = next;
+  }
+}
+
+void validate_input(const Matrix& samples, const MixtureFitOptions& options, std::size_t L_max) {
+  if (samples.cols() < 1)
+    throw InvalidArgument("fit_mixture: samples must have at least one column (d >= 1)");
+  for (Eigen::Index n = 0; n < samples.rows(); ++n)
+    if (!samples.row(n).allFinite())
+      throw InvalidArgument("fit_mixture: sample " + std::to_string(n + 1) + " is not finite");
+  if (options.components && *options.components < 1)
+    throw InvalidArgument("fit_mixture: components must be at least 1");
+  if (!options.components && options.max_components < 1)
+    throw InvalidArgument("fit_mixture: max_components must be at least 1");
+  if (options.restarts < 1) throw InvalidArgument("fit_mixture: restarts must be at least 1");
+  if (options.max_iterations < 1) throw InvalidArgument("fit_mixture: max_iterations must be at least 1");
+  if (!(options.tolerance >= 0.0 && std::isfinite(options.tolerance)))
+    throw InvalidArgument("fit_mixture: tolerance must be finite and >= 0");
+  if (!(options.covariance_floor > 0.0 && std::isfinite(options.covariance_floor)))
+    throw InvalidArgument("fit_mixture: covariance_floor must be finite and > 0");
+  const auto d = static_cast<std::size_t>(samples.cols());
+  const auto N = static_cast<std::size_t>(samples.rows());
+  if (N < L_max * (d + 1))
+    throw InvalidArgument("fit_mixture: " + std::to_string(N) + " samples are too few for L = " +
+                          std::to_string(L_max) + " components in d = " + std::to_string(d) +
+                          " (need at least L (d + 1) = " + std::to_string(L_max * (d + 1)) + ")");
+}
+
+GaussianMixture to_mixture(const Params& params) {
+  GaussianMixture mixture;
+  for (std::size_t l = 0; l < params.size(); ++l)
+    mixture.components.push_back(WeightedGaussian{params.delta[l], params.mu[l], params.R[l]});
+  std::stable_sort(mixture.components.begin(), mixture.components.end(),
+                   [](const WeightedGaussian& a, const WeightedGaussian& b) { return a.weight > b.weight; });
+  return mixture;
+}
+
+}  // namespace
+
+std::size_t mixture_parameter_count(std::size_t L, std::size_t d, bool zero_mean) {
+  return (L - 1) + (zero_mean ? 0 : L * d) + L * d * (d + 1) / 2;
+}
+
+MixtureFit fit_mixture(const Matrix& samples, const MixtureFitOptions& options) {
+  const std::size_t L_min = options.components.value_or(1);
+  const std::size_t L_max = options.components.value_or(options.max_components);
+  validate_input(samples, options, L_max);
+
+  FitData data;
+  data.X = samples;
+  data.N = data.X.rows();
+  data.d = data.X.cols();
+  data.zero_mean = options.zero_mean;
+  const double N = static_cast<double>(data.N);
+  const Matrix centred = data.X.rowwise() - data.X.colwise().mean();
+  const Matrix covariance = centred.transpose() * centred / N;
+  const double s2 = covariance.trace() / static_cast<double>(data.d);
+  data.floor = options.covariance_floor * (s2 > 0.0 ? s2 : 1.0);
+  data.spread = options.zero_mean ? Matrix(data.X.transpose() * data.X / N) : covariance;
+
+  MixtureFit best;
+  best.bic = std::numeric_limits<double>::infinity();
+  for (std::size_t L = L_min; L <= L_max; ++L) {
+    // One component has a closed-form optimum, so restarts would repeat it.
+    const std::size_t restarts = L == 1 ? 1 : options.restarts;
+    // Short EM (Biernacki et al. 2003): every restart runs a few steps, and only the most likely
+    // is run on to convergence; overfitted L converge slowly, so full runs would cost restarts x more.
+    const std::size_t screening =
+        restarts == 1 ? options.max_iterations : std::min(options.max_iterations, kScreeningIterations);
+    Run winner;
+    for (std::size_t r = 0; r < restarts; ++r) {
+      Rng rng(derive_seed(derive_seed(options.seed, L), r));
+      Run run = start_run(data, L, rng);
+      advance(data, run, screening, options.tolerance);
+      if (r == 0 || run.log_likelihood > winner.log_likelihood) winner = std::move(run);
+    }
+    advance(data, winner, options.max_iterations, options.tolerance);
+    const auto p =
+        mixture_parameter_count(winner.params.size(), static_cast<std::size_t>(data.d), options.zero_mean);
+    const double bic = -2.0 * winner.log_likelihood + static_cast<double>(p) * std::log(N);
+    best.bic_by_components.emplace_back(L, bic);
+    if (bic < best.bic) {
+      best.mixture = to_mixture(winner.params);
+      best.log_likelihood = winner.log_likelihood;
+      best.bic = bic;
+      best.iterations = winner.iterations;
+      best.converged = winner.converged;
+    }
+  }
+  return best;
+}
+
+}  // namespace imfphd

@@ -1,0 +1,283 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "imfphd/core/error.hpp"
+#include "imfphd/noise/mixture_fit.hpp"
+#include "imfphd/sim/random.hpp"
+
+namespace imfphd {
+namespace {
+
+Matrix draw(const GaussianMixture& mixture, std::size_t n, std::uint64_t seed) {
+  Rng rng(seed);
+  return MixtureSampler(mixture).samples(rng, n);
+}
+
+// The paper's noise: 0.7 N(0, 0.01 I2) + 0.3 N(0, 100 I2).
+GaussianMixture paper_noise() {
+  return GaussianMixture{{{0.7, Vector::Zero(2), 0.01 * Matrix::Identity(2, 2)},
+                          {0.3, Vector::Zero(2), 100.0 * Matrix::Identity(2, 2)}}};
+}
+
+MixtureFitOptions with_components(std::size_t L) {
+  MixtureFitOptions options;
+  options.components = L;
+  return options;
+}
+
+double sample_log_likelihood(const GaussianMixture& mixture, const Matrix& samples) {
+  double total = 0.0;
+  for (Eigen::Index n = 0; n < samples.rows(); ++n) total += mixture.log_pdf(samples.row(n).transpose());
+  return total;
+}
+
+void expect_same(const MixtureFit& a, const MixtureFit& b) {
+  ASSERT_EQ(a.mixture.size(), b.mixture.size());
+  for (std::size_t l = 0; l < a.mixture.size(); ++l) {
+    EXPECT_EQ(a.mixture.components[l].weight, b.mixture.components[l].weight);
+    EXPECT_EQ(a.mixture.components[l].mean, b.mixture.components[l].mean);
+    EXPECT_EQ(a.mixture.components[l].covariance, b.mixture.components[l].covariance);
+  }
+  EXPECT_EQ(a.log_likelihood, b.log_likelihood);
+  EXPECT_EQ(a.bic, b.bic);
+  EXPECT_EQ(a.iterations, b.iterations);
+  EXPECT_EQ(a.bic_by_components, b.bic_by_components);
+}
+
+TEST(MixtureFit, RecoversNarrowAndWideZeroMeanComponents) {
+  const Matrix samples = draw(paper_noise(), 10000, 7);
+  MixtureFitOptions options;
+  options.components = 2;
+  const MixtureFit fit = fit_mixture(samples, options);
+  ASSERT_NO_THROW(fit.mixture.validate());
+  ASSERT_EQ(fit.mixture.size(), 2u);
+  EXPECT_TRUE(fit.converged);
+  const auto& narrow = fit.mixture.components[0];  // descending weight
+  const auto& wide = fit.mixture.components[1];
+  EXPECT_NEAR(narrow.weight, 0.7, 0.02);
+  EXPECT_NEAR(wide.weight, 0.3, 0.02);
+  for (Eigen::Index i = 0; i < 2; ++i) {
+    EXPECT_NEAR(narrow.covariance(i, i), 0.01, 0.001);
+    EXPECT_NEAR(wide.covariance(i, i), 100.0, 10.0);
+  }
+  EXPECT_NEAR(narrow.covariance(0, 1), 0.0, 0.001);
+  EXPECT_NEAR(wide.covariance(0, 1), 0.0, 10.0);
+  EXPECT_LT(narrow.mean.norm(), 0.01);
+  EXPECT_LT(wide.mean.norm(), 1.0);
+}
+
+TEST(MixtureFit, LogLikelihoodAndBicMatchTheirDefinitions) {
+  const Matrix samples = draw(paper_noise(), 2000, 3);
+  MixtureFitOptions options;
+  options.components = 2;
+  const MixtureFit fit = fit_mixture(samples, options);
+  const double ll = sample_log_likelihood(fit.mixture, samples);
+  EXPECT_NEAR(fit.log_likelihood, ll, 1e-8 * std::abs(ll));
+  const double p = static_cast<double>(mixture_parameter_count(2, 2, false));
+  EXPECT_EQ(p, 1.0 + 4.0 + 6.0);
+  EXPECT_NEAR(fit.bic, -2.0 * ll + p * std::log(2000.0), 1e-8 * std::abs(fit.bic));
+  // EM's maximum is at least as likely as the parameters that generated the data.
+  EXPECT_GE(fit.log_likelihood, sample_log_likelihood(paper_noise(), samples) - 1e-6);
+}
+
+TEST(MixtureFit, BicChoosesTwoComponentsForTwoComponentNoise) {
+  const Matrix samples = draw(paper_noise(), 10000, 11);
+  MixtureFitOptions options;  // components empty: BIC over 1..4
+  const MixtureFit fit = fit_mixture(samples, options);
+  ASSERT_NO_THROW(fit.mixture.validate());
+  EXPECT_EQ(fit.mixture.size(), 2u);
+  ASSERT_EQ(fit.bic_by_components.size(), 4u);
+  double lowest = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < 4; ++i) {
+    EXPECT_EQ(fit.bic_by_components[i].first, i + 1);
+    lowest = std::min(lowest, fit.bic_by_components[i].second);
+  }
+  EXPECT_EQ(fit.bic, lowest);
+  EXPECT_EQ(fit.bic, fit.bic_by_components[1].second);
+  EXPECT_NEAR(fit.mixture.components[0].weight, 0.7, 0.02);
+}
+
+TEST(MixtureFit, BicChoosesOneComponentForGaussianSamples) {
+  Matrix R(2, 2);
+  R << 4.0, 1.0, 1.0, 2.0;
+  const Matrix samples = draw(GaussianMixture::single(Vector::Ones(2), R), 5000, 5);
+  const MixtureFit fit = fit_mixture(samples, MixtureFitOptions{});
+  ASSERT_EQ(fit.mixture.size(), 1u);
+  EXPECT_DOUBLE_EQ(fit.mixture.components[0].weight, 1.0);
+  EXPECT_LT((fit.mixture.components[0].covariance - R).cwiseAbs().maxCoeff(), 0.25);
+  EXPECT_LT((fit.mixture.components[0].mean - Vector::Ones(2)).norm(), 0.1);
+}
+
+TEST(MixtureFit, SameSeedGivesIdenticalFit) {
+  const Matrix samples = draw(paper_noise(), 3000, 2);
+  MixtureFitOptions options;
+  options.seed = 42;
+  expect_same(fit_mixture(samples, options), fit_mixture(samples, options));
+}
+
+TEST(MixtureFit, FixedLEqualsThatLInsideTheBicSearch) {
+  const Matrix samples = draw(paper_noise(), 3000, 2);
+  MixtureFitOptions search;
+  MixtureFitOptions fixed;
+  fixed.components = 3;
+  const MixtureFit searched = fit_mixture(samples, search);
+  const MixtureFit three = fit_mixture(samples, fixed);
+  ASSERT_EQ(three.bic_by_components.size(), 1u);
+  EXPECT_EQ(three.bic_by_components[0], searched.bic_by_components[2]);
+}
+
+TEST(MixtureFit, ZeroMeanOptionGivesExactlyZeroMeans) {
+  const Matrix samples = draw(paper_noise(), 5000, 9);
+  MixtureFitOptions options;
+  options.zero_mean = true;
+  const MixtureFit fit = fit_mixture(samples, options);
+  ASSERT_NO_THROW(fit.mixture.validate());
+  EXPECT_EQ(fit.mixture.size(), 2u);
+  for (const auto& c : fit.mixture.components) EXPECT_TRUE((c.mean.array() == 0.0).all());
+  EXPECT_NEAR(fit.mixture.components[0].weight, 0.7, 0.02);
+  EXPECT_NEAR(fit.mixture.components[0].covariance(0, 0), 0.01, 0.001);
+  EXPECT_NEAR(fit.mixture.components[1].covariance(1, 1), 100.0, 10.0);
+  // Fewer free parameters than the free-mean fit of the same data.
+  const double p = static_cast<double>(mixture_parameter_count(2, 2, true));
+  EXPECT_EQ(p, 7.0);
+  EXPECT_NEAR(fit.bic, -2.0 * fit.log_likelihood + p * std::log(5000.0), 1e-9 * std::abs(fit.bic));
+}
+
+TEST(MixtureFit, OneDimensionalFitRecoversSeparatedComponents) {
+  const GaussianMixture truth{{{0.4, Vector::Constant(1, -5.0), Matrix::Constant(1, 1, 1.0)},
+                               {0.6, Vector::Constant(1, 3.0), Matrix::Constant(1, 1, 0.25)}}};
+  const Matrix samples = draw(truth, 5000, 13);
+  const MixtureFit fit = fit_mixture(samples, MixtureFitOptions{});
+  ASSERT_NO_THROW(fit.mixture.validate());
+  ASSERT_EQ(fit.mixture.size(), 2u);
+  const auto& a = fit.mixture.components[0];
+  const auto& b = fit.mixture.components[1];
+  EXPECT_NEAR(a.weight, 0.6, 0.02);
+  EXPECT_NEAR(a.mean[0], 3.0, 0.05);
+  EXPECT_NEAR(a.covariance(0, 0), 0.25, 0.025);
+  EXPECT_NEAR(b.weight, 0.4, 0.02);
+  EXPECT_NEAR(b.mean[0], -5.0, 0.1);
+  EXPECT_NEAR(b.covariance(0, 0), 1.0, 0.1);
+}
+
+TEST(MixtureFit, ThreeDimensionalFitRecoversMeansAndCorrelatedCovariance) {
+  Matrix R1(3, 3), R2(3, 3);
+  R1 << 2.0, 0.8, 0.3, 0.8, 1.0, -0.4, 0.3, -0.4, 1.5;
+  R2 << 0.5, -0.2, 0.0, -0.2, 0.3, 0.1, 0.0, 0.1, 0.4;
+  Vector m1(3), m2(3);
+  m1 << 1.0, -2.0, 0.5;
+  m2 << 8.0, 4.0, -6.0;
+  const GaussianMixture truth{{{0.65, m1, R1}, {0.35, m2, R2}}};
+  const Matrix samples = draw(truth, 8000, 17);
+  MixtureFitOptions options;
+  options.components = 2;
+  const MixtureFit fit = fit_mixture(samples, options);
+  ASSERT_NO_THROW(fit.mixture.validate());
+  const auto& a = fit.mixture.components[0];
+  const auto& b = fit.mixture.components[1];
+  EXPECT_NEAR(a.weight, 0.65, 0.02);
+  EXPECT_LT((a.mean - m1).norm(), 0.1);
+  EXPECT_LT((b.mean - m2).norm(), 0.05);
+  EXPECT_LT((a.covariance - R1).cwiseAbs().maxCoeff(), 0.15);
+  EXPECT_LT((b.covariance - R2).cwiseAbs().maxCoeff(), 0.04);
+  // BIC also finds two components here.
+  EXPECT_EQ(fit_mixture(samples, MixtureFitOptions{}).mixture.size(), 2u);
+}
+
+TEST(MixtureFit, ComponentsAreOrderedByDescendingWeight) {
+  const GaussianMixture truth{{{0.2, Vector::Constant(1, 0.0), Matrix::Constant(1, 1, 1.0)},
+                               {0.5, Vector::Constant(1, 20.0), Matrix::Constant(1, 1, 1.0)},
+                               {0.3, Vector::Constant(1, -20.0), Matrix::Constant(1, 1, 1.0)}}};
+  MixtureFitOptions options;
+  options.components = 3;
+  const MixtureFit fit = fit_mixture(draw(truth, 3000, 19), options);
+  ASSERT_EQ(fit.mixture.size(), 3u);
+  EXPECT_NEAR(fit.mixture.components[0].mean[0], 20.0, 0.2);
+  EXPECT_NEAR(fit.mixture.components[1].mean[0], -20.0, 0.2);
+  EXPECT_NEAR(fit.mixture.components[2].mean[0], 0.0, 0.2);
+  for (std::size_t l = 1; l < 3; ++l)
+    EXPECT_GE(fit.mixture.components[l - 1].weight, fit.mixture.components[l].weight);
+}
+
+TEST(MixtureFit, RecoversSmallVarianceWithinLargeSpread) {
+  // The floor is relative to the data's variance (~30 here) and must not swamp a 0.01 component.
+  const Matrix samples = draw(paper_noise(), 10000, 23);
+  MixtureFitOptions options;
+  options.components = 2;
+  options.covariance_floor = 1e-6;
+  const MixtureFit fit = fit_mixture(samples, options);
+  EXPECT_NEAR(fit.mixture.components[0].covariance(0, 0), 0.01, 0.001);
+}
+
+TEST(MixtureFit, DegenerateSamplesGiveValidMixtures) {
+  // Three distinct values, four components asked for: some component has no support of its own.
+  Matrix samples(30, 1);
+  for (Eigen::Index n = 0; n < 30; ++n) samples(n, 0) = static_cast<double>(n % 3);
+  MixtureFitOptions options;
+  options.components = 4;
+  const MixtureFit fit = fit_mixture(samples, options);
+  ASSERT_NO_THROW(fit.mixture.validate());
+  EXPECT_TRUE(std::isfinite(fit.log_likelihood));
+  EXPECT_TRUE(std::isfinite(fit.bic));
+  EXPECT_LE(fit.mixture.size(), 4u);
+
+  // Every sample identical: one component whose covariance is the floor.
+  const Matrix same = Matrix::Constant(10, 2, 3.0);
+  const MixtureFit point = fit_mixture(same, with_components(1));
+  ASSERT_NO_THROW(point.mixture.validate());
+  EXPECT_EQ(point.mixture.components[0].mean, Vector::Constant(2, 3.0));
+  EXPECT_TRUE(std::isfinite(point.log_likelihood));
+}
+
+TEST(MixtureFit, RejectsBadInput) {
+  Matrix samples = draw(paper_noise(), 100, 1);
+  MixtureFitOptions options;
+  EXPECT_NO_THROW(fit_mixture(samples, options));
+
+  Matrix with_nan = samples;
+  with_nan(17, 1) = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(fit_mixture(with_nan, options), InvalidArgument);
+  Matrix with_inf = samples;
+  with_inf(3, 0) = std::numeric_limits<double>::infinity();
+  EXPECT_THROW(fit_mixture(with_inf, options), InvalidArgument);
+
+  EXPECT_THROW(fit_mixture(Matrix(100, 0), options), InvalidArgument);  // d = 0
+  EXPECT_THROW(fit_mixture(Matrix(0, 2), options), InvalidArgument);    // N = 0
+  // 4 components in 2-D need at least 12 samples; 2 components need 6.
+  EXPECT_THROW(fit_mixture(samples.topRows(11), options), InvalidArgument);
+  EXPECT_NO_THROW(fit_mixture(samples.topRows(6), with_components(2)));
+  EXPECT_THROW(fit_mixture(samples.topRows(5), with_components(2)), InvalidArgument);
+
+  EXPECT_THROW(fit_mixture(samples, with_components(0)), InvalidArgument);
+  MixtureFitOptions bad = options;
+  bad.max_components = 0;
+  EXPECT_THROW(fit_mixture(samples, bad), InvalidArgument);
+  bad = options;
+  bad.restarts = 0;
+  EXPECT_THROW(fit_mixture(samples, bad), InvalidArgument);
+  bad = options;
+  bad.covariance_floor = 0.0;
+  EXPECT_THROW(fit_mixture(samples, bad), InvalidArgument);
+  bad = options;
+  bad.tolerance = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(fit_mixture(samples, bad), InvalidArgument);
+  bad = options;
+  bad.max_iterations = 0;
+  EXPECT_THROW(fit_mixture(samples, bad), InvalidArgument);
+}
+
+TEST(MixtureFit, ErrorMessagesNameTheProblem) {
+  Matrix samples = draw(paper_noise(), 100, 1);
+  samples(17, 1) = std::numeric_limits<double>::quiet_NaN();
+  try {
+    fit_mixture(samples, MixtureFitOptions{});
+    FAIL() << "expected InvalidArgument";
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("sample 18"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace imfphd
