@@ -616,6 +616,17 @@ Scenario read_scenario_toml(const std::filesystem::path& path) {
   return parse_scenario_toml(text.str(), path.string());
 }
 
+std::string noise_mixture_to_toml(const GaussianMixture& mixture) {
+  std::ostringstream out;
+  for (const auto& c : mixture.components) {
+    out << (&c == &mixture.components.front() ? "" : "\n") << "[[noise]]\n";
+    out << "w = " << format_double(c.weight) << "\n";
+    out << "mu = " << format_vector(c.mean) << "\n";
+    out << format_covariance("R", c.covariance);
+  }
+  return out.str();
+}
+
 std::string scenario_to_toml(const Scenario& s) {
   const TrackingModel& model = s.model;
   std::ostringstream out;
@@ -654,12 +665,7 @@ std::string scenario_to_toml(const Scenario& s) {
   out << "p_D = " << format_double(model.measurement.p_D) << "\n";
 
   out << "\n# The true measurement noise r ~ sum of w N(mu, R); the weights sum to 1.\n";
-  for (const auto& c : model.measurement.noise.components) {
-    out << (&c == &model.measurement.noise.components.front() ? "" : "\n") << "[[noise]]\n";
-    out << "w = " << format_double(c.weight) << "\n";
-    out << "mu = " << format_vector(c.mean) << "\n";
-    out << format_covariance("R", c.covariance);
-  }
+  out << noise_mixture_to_toml(model.measurement.noise);
 
   out << "\n# Poisson clutter, `rate` points per scan on average, uniform on the region's "
          "boxes.\n[clutter]\n";
