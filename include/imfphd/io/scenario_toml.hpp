@@ -26,6 +26,3 @@ std::string scenario_to_toml(const Scenario& scenario);
 std::string noise_mixture_to_toml(const GaussianMixture& mixture);
 
 }  // namespace imfphd
-namespace imfphd {
-inline std::string noise_mixture_to_toml(const GaussianMixture&) { return "# stub\n"; }
-}
