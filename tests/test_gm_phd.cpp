@@ -89,12 +89,14 @@ TEST(GmPhd, BirthsGetFreshLabelsAndUpdatesInheritThem) {
   filter->update(Z);
   for (const auto& c : filter->intensity()) EXPECT_GE(c.label, 1);
   filter->reduce();
-  const auto estimates = filter->extract();
+  // A birth weight of 0.03 needs a few consistent detections before it is extracted.
+  std::vector<TargetEstimate> estimates;
+  for (int scan = 0; scan < 4; ++scan) estimates = filter->step(Z);
   ASSERT_EQ(estimates.size(), 1u);
-  EXPECT_EQ(estimates[0].label, 1);
+  EXPECT_EQ(estimates[0].label, 1) << "the track keeps the label of the birth that started it";
   filter->predict();
   const auto next = filter->intensity();
-  EXPECT_EQ(next.back().label, 8) << "the next scan's births get new labels";
+  EXPECT_EQ(next.back().label, 24) << "every scan's births get new labels (6 scans x 4)";
 }
 
 TEST(GmPhd, ExtractionGivesRoundedCopies) {

@@ -1,0 +1,140 @@
+#include <gtest/gtest.h>
+
+#include "cli_harness.hpp"
+#include "imfphd/io/estimates_csv.hpp"
+#include "imfphd/io/measurements_csv.hpp"
+#include "imfphd/io/scenario_toml.hpp"
+#include "imfphd/io/truth_csv.hpp"
+#include "imfphd/sim/simulate.hpp"
+
+namespace imfphd {
+namespace {
+
+using testing::read_text;
+using testing::run_cli;
+using testing::scratch_dir;
+using testing::write_text;
+
+TEST(Cli, ScenarioShowPaperPrintsTheShippedFile) {
+  const auto dir = scratch_dir("show");
+  const auto r = run_cli("scenario show paper", dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(r.out, read_text(std::filesystem::path(IMFPHD_SOURCE_DIR) / "scenarios/paper.toml"));
+  const Scenario parsed = parse_scenario_toml(r.out, "stdout");
+  EXPECT_EQ(parsed.targets.size(), 4u);
+}
+
+TEST(Cli, SimulateTrackEvalPipelineFollowsTheTargets) {
+  const auto dir = scratch_dir("pipeline");
+  ASSERT_EQ(run_cli("simulate --scenario paper --seed 7 --run 0 --out " + dir.string(), dir).status, 0);
+  const Truth truth = read_truth_csv(dir / "truth.csv", 100);
+  const auto expected = simulate_run(paper_scenario(), 7, 0);
+  ASSERT_EQ(truth.scan_count(), 100);
+  EXPECT_EQ(truth.at(50).size(), expected.truth.at(50).size());
+  const MeasurementHistory meas = read_measurements_csv(dir / "meas.csv", 100);
+  for (int k = 1; k <= 100; ++k) EXPECT_EQ(meas.at(k), expected.measurements.at(k)) << "scan " << k;
+
+  const auto est = dir / "est.csv";
+  const auto t = run_cli("track --meas " + (dir / "meas.csv").string() + " --scenario paper --filter gmphd-matched --out " +
+                             est.string(),
+                         dir);
+  ASSERT_EQ(t.status, 0) << t.err;
+  EXPECT_EQ(read_text(est).rfind("k,px,vx,py,vy,label", 0), 0u);
+  const auto e = run_cli("eval --truth " + (dir / "truth.csv").string() + " --est " + est.string() +
+                             " --c 20 --p 1 --out " + (dir / "m.csv").string(),
+                         dir);
+  ASSERT_EQ(e.status, 0) << e.err;
+  const auto pos = e.out.find("mean OSPA");
+  ASSERT_NE(pos, std::string::npos) << e.out;
+  const double ospa = std::stod(e.out.substr(pos + 9));
+  EXPECT_GT(ospa, 0.5);
+  EXPECT_LT(ospa, 12.0) << "an empty estimate would score 20";
+  EXPECT_NE(read_text(dir / "m.csv").find("k,ospa,ospa_loc"), std::string::npos);
+}
+
+TEST(Cli, BadMeasurementFileIsRejectedWithPositionAndNoOutput) {
+  const auto dir = scratch_dir("badmeas");
+  const auto meas = dir / "meas.csv";
+  write_text(meas, "k,x,y\n1,2,3\n2,abc,4\n");
+  const auto r = run_cli("track --meas " + meas.string() + " --filter imf-gmphd --out " + (dir / "est.csv").string(), dir);
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find(meas.string() + ":3:3:"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "est.csv"));
+}
+
+TEST(Cli, EveryDocumentedBadInputIsRejected) {
+  const auto dir = scratch_dir("badinputs");
+  struct Case {
+    std::string name, text, where;
+  };
+  const Case cases[] = {
+      {"missing-column", "k,x\n1,2\n", ":1:1:"},
+      {"non-numeric", "k,x,y\n1,2,zz\n", ":2:5:"},
+      {"nan", "k,x,y\n1,nan,2\n", ":2:3:"},
+      {"inf", "k,x,y\n1,2,inf\n", ":2:5:"},
+      {"k-out-of-range", "k,x,y\n101,2,3\n", ":2:1:"},
+      {"k-zero", "k,x,y\n0,2,3\n", ":2:1:"},
+      {"unsorted", "k,x,y\n3,2,3\n2,2,3\n", ":3:1:"},
+      {"short-row", "k,x,y\n1,2\n", ":2:"},
+  };
+  for (const auto& c : cases) {
+    const auto meas = dir / (c.name + ".csv");
+    write_text(meas, c.text);
+    const auto r = run_cli("track --meas " + meas.string() + " --filter gmphd-matched --out " + (dir / "e.csv").string(), dir);
+    EXPECT_EQ(r.status, 1) << c.name;
+    EXPECT_NE(r.err.find(meas.string() + c.where), std::string::npos) << c.name << ": " << r.err;
+    EXPECT_FALSE(std::filesystem::exists(dir / "e.csv")) << c.name;
+  }
+}
+
+TEST(Cli, UnknownFilterAndScenarioAreClearErrors) {
+  const auto dir = scratch_dir("unknown");
+  write_text(dir / "meas.csv", "k,x,y\n");
+  auto r = run_cli("track --meas " + (dir / "meas.csv").string() + " --filter kalman", dir);
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("unknown filter 'kalman'"), std::string::npos) << r.err;
+  r = run_cli("simulate --scenario nosuch.toml --out " + dir.string(), dir);
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("nosuch.toml"), std::string::npos) << r.err;
+  r = run_cli("eval --truth x.csv", dir);
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.err.find("--est"), std::string::npos) << r.err;
+}
+
+TEST(Cli, BadScenarioFileNamesLineAndColumn) {
+  const auto dir = scratch_dir("badscenario");
+  std::string text = read_text(std::filesystem::path(IMFPHD_SOURCE_DIR) / "scenarios/paper.toml");
+  const auto pos = text.find("p_D = 0.98");
+  ASSERT_NE(pos, std::string::npos);
+  text.replace(pos, 10, "p_D = 1.98");
+  write_text(dir / "bad.toml", text);
+  const auto r = run_cli("simulate --scenario " + (dir / "bad.toml").string() + " --out " + (dir / "o").string(), dir);
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("bad.toml:"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("p_D"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "o" / "truth.csv"));
+}
+
+TEST(Cli, FitNoisePrintsAScenarioNoiseBlock) {
+  const auto dir = scratch_dir("fitnoise");
+  Rng rng(3);
+  const Matrix samples = MixtureSampler(paper_scenario().model.measurement.noise).samples(rng, 4000);
+  std::string text = "x,y\n";
+  for (Eigen::Index i = 0; i < samples.rows(); ++i)
+    text += std::to_string(samples(i, 0)) + "," + std::to_string(samples(i, 1)) + "\n";
+  write_text(dir / "s.csv", text);
+  const auto r = run_cli("fit-noise " + (dir / "s.csv").string() + " --max-components 3 --zero-mean --seed 2", dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  // The printed block must be accepted as the noise of a scenario.
+  std::string scenario = read_text(std::filesystem::path(IMFPHD_SOURCE_DIR) / "scenarios/paper.toml");
+  const auto begin = scenario.find("[[noise]]");
+  const auto end = scenario.find("[clutter]");
+  ASSERT_NE(begin, std::string::npos);
+  scenario.replace(begin, end - begin, r.out.substr(r.out.find("[[noise]]")) + "\n");
+  const Scenario s = parse_scenario_toml(scenario, "fitted");
+  ASSERT_EQ(s.model.measurement.noise.size(), 2u);
+  EXPECT_NEAR(s.model.measurement.noise.components[0].weight, 0.7, 0.03);
+}
+
+}  // namespace
+}  // namespace imfphd
