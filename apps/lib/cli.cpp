@@ -17,6 +17,7 @@ int run(int argc, char** argv) {
   add_track_command(app);
   add_eval_command(app);
   add_fit_noise_command(app);
+  add_run_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -10,5 +10,6 @@ void add_simulate_command(CLI::App& app);
 void add_track_command(CLI::App& app);
 void add_eval_command(CLI::App& app);
 void add_fit_noise_command(CLI::App& app);
+void add_run_command(CLI::App& app);
 
 }  // namespace imfphd::cli
