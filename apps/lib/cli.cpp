@@ -18,6 +18,7 @@ int run(int argc, char** argv) {
   add_eval_command(app);
   add_fit_noise_command(app);
   add_run_command(app);
+  add_bench_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -82,10 +82,11 @@ std::string per_scan_dat(const ExperimentResult& result, bool cardinality) {
   return text;
 }
 
-// A script that renders `name`.png then `name`.svg; `outbase` may be set with -e to render elsewhere.
-std::string script(const std::string& name, const std::string& what, const std::string& body) {
+}  // namespace
+
+std::string gnuplot_script(const std::string& name, const std::string& what, const std::string& body) {
   std::ostringstream out;
-  out << "# imfphd run: " << what << ".\n"
+  out << "# imfphd: " << what << ".\n"
       << "# Re-render in this folder with `gnuplot " << name << ".gp` (writes " << name << ".png and " << name
       << ".svg).\n"
       << "if (!exists(\"outbase\")) outbase = \"" << name << "\"\n"
@@ -103,6 +104,8 @@ std::string script(const std::string& name, const std::string& what, const std::
       << "unset output\n";
   return out.str();
 }
+
+namespace {
 
 std::string short_number(double v) {
   std::ostringstream out;
@@ -172,7 +175,7 @@ FigureOutcome write_figures(const fs::path& dir, const ExperimentResult& result,
       "title \"birth\"";
   write_file_atomically(
       dir / "trajectories.gp",
-      script("trajectories", "true trajectories with the measurements of the first run",
+      gnuplot_script("trajectories", "true trajectories with the measurements of the first run",
              "set title \"True trajectories and the measurements of run 1\"\n"
              "set xlabel \"x\"\nset ylabel \"y\"\nset size ratio -1\n"
              "plot 'meas.dat' using 2:3 with points pt 7 ps 0.3 lc rgb \"#9e9e9e\" title \"measurements\", " +
@@ -188,7 +191,7 @@ FigureOutcome write_figures(const fs::path& dir, const ExperimentResult& result,
     write_file_atomically(dir / "estimates.dat", estimates_dat(shown->first_run_estimates, shown->kind));
     write_file_atomically(
         dir / "estimates.gp",
-        script("estimates", name + " position estimates over the truth (first run)",
+        gnuplot_script("estimates", name + " position estimates over the truth (first run)",
                "set title \"" + name +
                    " position estimates, run 1\"\n"
                    "set xlabel \"x\"\nset ylabel \"y\"\nset size ratio -1\n"
@@ -211,18 +214,19 @@ FigureOutcome write_figures(const fs::path& dir, const ExperimentResult& result,
       card += ", 'cardinality.dat' using 1:" + std::to_string(i + 3) + style;
     }
     write_file_atomically(dir / "ospa.gp",
-                          script("ospa", "mean OSPA per scan for every filter", ospa + "\n"));
+                          gnuplot_script("ospa", "mean OSPA per scan for every filter", ospa + "\n"));
     write_file_atomically(
         dir / "cardinality.gp",
-        script("cardinality", "mean cardinality per scan, true and estimated", card + "\n"));
+        gnuplot_script("cardinality", "mean cardinality per scan, true and estimated", card + "\n"));
     names.insert(names.end(), {"estimates", "ospa", "cardinality"});
   }
 
+  if (!render) return {false, "rendering was not asked for; the data and scripts are in " + dir.string()};
+  return render_figures(dir, names);
+}
+
+FigureOutcome render_figures(const fs::path& dir, const std::vector<std::string>& names) {
   FigureOutcome outcome;
-  if (!render) {
-    outcome.note = "rendering was not asked for; the data and scripts are in " + dir.string();
-    return outcome;
-  }
   const auto gnuplot = find_program("gnuplot");
   if (!gnuplot) {
     outcome.note = "gnuplot was not found on PATH (install gnuplot-nox); the scripts are in " + dir.string();

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "imfphd/experiment/monte_carlo.hpp"
 
@@ -18,6 +19,13 @@ struct FigureOutcome {
 
 // The executable `name` found on PATH, if any.
 std::optional<std::filesystem::path> find_program(const std::string& name);
+
+// A gnuplot script that renders `name`.png then `name`.svg from `body` (the plot commands); the
+// variable `outbase` may be set with -e to render under another name.
+std::string gnuplot_script(const std::string& name, const std::string& what, const std::string& body);
+
+// Renders dir/NAME.gp for every name with gnuplot (if on PATH), into temporary images renamed into place.
+FigureOutcome render_figures(const std::filesystem::path& dir, const std::vector<std::string>& names);
 
 // Writes the data and scripts into dir (always), then, when `render` is set, renders each figure with
 // gnuplot if it is on PATH. Images are rendered to temporary names and renamed into place, so none

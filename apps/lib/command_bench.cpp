@@ -1,0 +1,111 @@
+// `imfphd bench`: time per scan of the filters on the tiled paper world (T copies side by side).
+#include <filesystem>
+#include <iomanip>
+#include <iostream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "commands.hpp"
+#include "figures.hpp"
+#include "imfphd/experiment/tiled_benchmark.hpp"
+#include "imfphd/io/atomic_file.hpp"
+
+namespace imfphd::cli {
+
+namespace {
+struct BenchOptions {
+  std::vector<int> tiles = {1, 10, 100, 1000, 2500};
+  int scans = 30;
+  std::vector<std::string> filters = {"imf-gmphd"};
+  std::size_t threads = 1;
+  std::uint64_t seed = 1;
+  std::string out;
+  bool figure = true;
+};
+
+std::string rows_json(const std::vector<TiledBenchRow>& rows) {
+  nlohmann::ordered_json out = nlohmann::ordered_json::array();
+  for (const auto& r : rows)
+    out.push_back({{"tiles", r.tiles},
+                   {"targets", r.targets},
+                   {"measurements_per_scan", r.measurements_per_scan},
+                   {"components", r.components},
+                   {"filter", r.filter},
+                   {"threads", r.threads},
+                   {"ms_per_scan_median", r.ms_per_scan_median},
+                   {"ms_per_scan_p90", r.ms_per_scan_p90}});
+  return out.dump(2) + "\n";
+}
+
+void print_table(std::ostream& os, const std::vector<TiledBenchRow>& rows) {
+  os << std::left << std::setw(7) << "tiles" << std::setw(9) << "targets" << std::setw(14) << "meas/scan"
+     << std::setw(12) << "components" << std::setw(16) << "filter" << std::setw(9) << "threads" << std::right
+     << std::setw(12) << "ms median" << std::setw(12) << "ms p90" << '\n';
+  for (const auto& r : rows)
+    os << std::left << std::setw(7) << r.tiles << std::setw(9) << r.targets << std::setw(14) << std::fixed
+       << std::setprecision(1) << r.measurements_per_scan << std::setw(12) << r.components << std::setw(16)
+       << r.filter << std::setw(9) << r.threads << std::right << std::setprecision(4) << std::setw(12)
+       << r.ms_per_scan_median << std::setw(12) << r.ms_per_scan_p90 << '\n';
+}
+
+// Time per scan against targets on log-log axes, one line per filter.
+void write_figure(const std::filesystem::path& dir, const std::vector<TiledBenchRow>& rows,
+                  const std::vector<std::string>& filters) {
+  std::filesystem::create_directories(dir);
+  std::ostringstream data;
+  data << "# filter index, targets, ms per scan (median), ms per scan (p90)\n";
+  std::string plot = "set title \"Time per scan on the tiled paper world\"\n"
+                     "set xlabel \"targets\"\nset ylabel \"ms per scan (median)\"\n"
+                     "set logscale xy\nset format x \"10^{%L}\"\nplot ";
+  for (std::size_t f = 0; f < filters.size(); ++f) {
+    for (const auto& r : rows)
+      if (r.filter == filters[f])
+        data << f << ' ' << r.targets << ' ' << std::setprecision(9) << r.ms_per_scan_median << ' '
+             << r.ms_per_scan_p90 << '\n';
+    data << "\n\n";
+    plot += (f > 0 ? ", " : "") + std::string("'bench.dat' index ") + std::to_string(f) +
+            " using 2:3 with linespoints lw 2 pt 7 title \"" + filters[f] + "\"";
+  }
+  write_file_atomically(dir / "bench.dat", data.str());
+  write_file_atomically(dir / "bench.gp", gnuplot_script("bench", "time per scan against targets", plot + "\n"));
+  const FigureOutcome outcome = render_figures(dir, {"bench"});
+  std::cerr << (outcome.drawn ? "figure: " + (dir / "bench.png").string() : "figure not drawn: " + outcome.note)
+            << '\n';
+}
+}  // namespace
+
+void add_bench_command(CLI::App& app) {
+  auto opts = std::make_shared<BenchOptions>();
+  auto* cmd = app.add_subcommand("bench", "Time per scan of the filters on the tiled paper world");
+  cmd->add_option("--tiles", opts->tiles, "Tile counts (comma separated)")
+      ->delimiter(',')
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--scans", opts->scans, "Timed scans per tile count (after a warm-up)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 55));
+  cmd->add_option("--filters", opts->filters, "Filters (comma separated)")->delimiter(',')->capture_default_str();
+  cmd->add_option("--threads", opts->threads, "Threads per filter")->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--seed", opts->seed, "Simulation seed")->capture_default_str();
+  cmd->add_option("--out", opts->out, "Write the rows as JSON to this file (and the figure next to it)");
+  cmd->add_flag("!--no-figure", opts->figure, "Do not draw the time-per-scan figure");
+  cmd->callback([opts] {
+    TiledBenchOptions options;
+    options.tiles = opts->tiles;
+    options.scans = opts->scans;
+    options.threads = opts->threads;
+    options.seed = opts->seed;
+    options.filters.clear();
+    for (const auto& name : opts->filters) options.filters.push_back(parse_filter_kind(name));
+    const std::vector<TiledBenchRow> rows = run_tiled_benchmark(options);
+    print_table(std::cout, rows);
+    if (opts->out.empty()) return;
+    const std::filesystem::path out(opts->out);
+    if (out.has_parent_path()) std::filesystem::create_directories(out.parent_path());
+    write_file_atomically(out, rows_json(rows));
+    if (opts->figure) write_figure(out.parent_path().empty() ? "." : out.parent_path(), rows, opts->filters);
+  });
+}
+
+}  // namespace imfphd::cli
