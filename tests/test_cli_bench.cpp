@@ -1,0 +1,39 @@
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "cli_harness.hpp"
+
+namespace imfphd {
+namespace {
+
+TEST(CliBench, WritesOneJsonRowPerTileCountAndFilterWithTheDocumentedKeys) {
+  const auto dir = testing::scratch_dir("bench");
+  const auto out = dir / "bench.json";
+  const auto r = testing::run_cli(
+      "bench --tiles 1,4 --scans 3 --filters imf-gmphd,gmphd-matched --no-figure --out " + out.string(), dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto rows = nlohmann::json::parse(testing::read_text(out));
+  ASSERT_TRUE(rows.is_array());
+  ASSERT_EQ(rows.size(), 4u);
+  for (const auto& row : rows) {
+    for (const char* key : {"tiles", "targets", "measurements_per_scan", "components", "filter", "threads",
+                            "ms_per_scan_median", "ms_per_scan_p90"})
+      EXPECT_TRUE(row.contains(key)) << key;
+    EXPECT_EQ(row["targets"].get<int>(), 4 * row["tiles"].get<int>()) << "all targets are alive on timed scans";
+    EXPECT_LE(row["ms_per_scan_median"].get<double>(), row["ms_per_scan_p90"].get<double>());
+    EXPECT_LE(row["components"].get<double>(), 100.0 * row["tiles"].get<double>()) << "J_max = 100 T";
+  }
+  EXPECT_NE(r.out.find("ms median"), std::string::npos) << "a table is printed";
+}
+
+TEST(CliBench, RejectsAnUnknownFilterAndBadTiles) {
+  const auto dir = testing::scratch_dir("benchbad");
+  EXPECT_NE(testing::run_cli("bench --tiles 0", dir).status, 0);
+  const auto r = testing::run_cli("bench --tiles 1 --filters nosuch", dir);
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("unknown filter 'nosuch'"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace imfphd
