@@ -3,10 +3,15 @@
 // innovation's squared Mahalanobis distance is below chi2inv(P_G, nz) under at least one noise
 // model (for IMF and the mixture filter the gate is the union of the per-model gates). The
 // scored pairs are kept per component (CSR layout), each with log q^u for every model u.
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
+#include "imfphd/filters/parallel_for.hpp"
 #include "imfphd/gaussian/kalman.hpp"
+#include "imfphd/spatial/grid_index.hpp"
 
 namespace imfphd {
 
@@ -14,10 +19,10 @@ template <int NZ>
 using MeasurementColumns = Eigen::Matrix<double, NZ, Eigen::Dynamic>;
 
 struct GatedPairs {
-  std::size_t models = 1;                // L
-  std::vector<std::size_t> offsets;      // component j owns pairs offsets[j] .. offsets[j+1]-1
-  std::vector<std::uint32_t> z;          // measurement index of each pair
-  std::vector<double> log_q;             // L entries per pair: log N(z; eta^u, S^u)
+  std::size_t models = 1;            // L
+  std::vector<std::size_t> offsets;  // component j owns pairs offsets[j] .. offsets[j+1]-1
+  std::vector<std::uint32_t> z;      // measurement index of each pair
+  std::vector<double> log_q;         // L entries per pair: log N(z; eta^u, S^u)
 
   std::size_t pair_count() const { return z.size(); }
   const double* log_q_of(std::size_t pair) const { return log_q.data() + pair * models; }
@@ -61,6 +66,90 @@ GatedPairs gate_brute_force(const std::vector<UpdateTerms<NX, NZ>>& terms, std::
       score_pair(terms, j, L, z, threshold, static_cast<std::uint32_t>(i), out);
     }
     out.offsets[j + 1] = out.z.size();
+  }
+  return out;
+}
+
+// The scan's measurements in a grid over their first one or two coordinates.
+template <int NZ>
+GridIndex index_measurements(const MeasurementColumns<NZ>& Z) {
+  const auto M = static_cast<std::size_t>(Z.cols());
+  std::vector<double> x(M), y(M);
+  for (std::size_t i = 0; i < M; ++i) {
+    x[i] = Z(0, static_cast<Eigen::Index>(i));
+    if (Z.rows() > 1) y[i] = Z(1, static_cast<Eigen::Index>(i));
+  }
+  GridIndex grid;
+  grid.build(x.data(), Z.rows() > 1 ? y.data() : nullptr, M);
+  return grid;
+}
+
+// Components first..last-1 against the measurements in their gates' bounding boxes. The ellipse
+// (z - eta)' S^-1 (z - eta) <= gamma lies within |z_k - eta_k| <= sqrt(gamma S_kk); the box is
+// the union over the models, widened by a relative 1e-6 so round-off in S^-1 cannot lose a pair.
+// Candidates are scored in increasing measurement index with score_pair, so the pairs (and every
+// number computed from them) are exactly those of gate_brute_force.
+template <int NX, int NZ>
+void gate_range_indexed(const std::vector<UpdateTerms<NX, NZ>>& terms, std::size_t L,
+                        const MeasurementColumns<NZ>& Z, double threshold, const GridIndex& grid,
+                        std::size_t first, std::size_t last, GatedPairs& out) {
+  out.models = L;
+  out.offsets.assign(last - first + 1, 0);
+  std::vector<std::uint32_t> candidates;
+  const bool two_d = Z.rows() > 1;
+  for (std::size_t j = first; j < last; ++j) {
+    double lo[2] = {std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
+    double hi[2] = {-std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
+    for (std::size_t u = 0; u < L; ++u) {
+      const auto& t = terms[j * L + u];
+      if (!t.valid) continue;
+      for (int k = 0; k < (two_d ? 2 : 1); ++k) {
+        double half = std::sqrt(threshold * t.S_diag[k]) * (1.0 + 1e-6);
+        if (!(half >= 0.0)) half = std::numeric_limits<double>::infinity();
+        lo[k] = std::min(lo[k], t.eta[k] - half);
+        hi[k] = std::max(hi[k], t.eta[k] + half);
+      }
+    }
+    candidates.clear();
+    grid.visit(lo[0], hi[0], lo[1], hi[1], [&](std::uint32_t i) { candidates.push_back(i); });
+    std::sort(candidates.begin(), candidates.end());
+    for (std::uint32_t i : candidates) {
+      const MeasurementVector<NZ> z = Z.col(static_cast<Eigen::Index>(i));
+      score_pair(terms, j, L, z, threshold, i, out);
+    }
+    out.offsets[j - first + 1] = out.z.size();
+  }
+}
+
+// Indexed gating over all components, in `threads` chunks whose pair lists are joined in order:
+// the result equals gate_brute_force's for any thread count. Without a finite gate every pair counts.
+template <int NX, int NZ>
+GatedPairs gate_indexed(const std::vector<UpdateTerms<NX, NZ>>& terms, std::size_t L,
+                        const MeasurementColumns<NZ>& Z, double threshold, std::size_t threads = 1) {
+  if (!std::isfinite(threshold) || Z.rows() == 0) return gate_brute_force<NX, NZ>(terms, L, Z, threshold);
+  const std::size_t J = L == 0 ? 0 : terms.size() / L;
+  const GridIndex grid = index_measurements<NZ>(Z);
+  const std::size_t chunks = chunk_count(J, threads);
+  std::vector<GatedPairs> parts(chunks);
+  parallel_chunks(J, chunks, [&](std::size_t c, std::size_t first, std::size_t last) {
+    parts[c].z.reserve((last - first) * 4);
+    parts[c].log_q.reserve((last - first) * 4 * L);
+    gate_range_indexed<NX, NZ>(terms, L, Z, threshold, grid, first, last, parts[c]);
+  });
+  if (chunks == 1) return std::move(parts[0]);
+  GatedPairs out;
+  out.models = L;
+  std::size_t total = 0;
+  for (const auto& p : parts) total += p.z.size();
+  out.z.reserve(total);
+  out.log_q.reserve(total * L);
+  out.offsets.reserve(J + 1);
+  out.offsets.push_back(0);
+  for (const auto& p : parts) {
+    const std::size_t base = out.z.size();
+    for (std::size_t k = 1; k < p.offsets.size(); ++k) out.offsets.push_back(base + p.offsets[k]);
+    out.z.insert(out.z.end(), p.z.begin(), p.z.end());
+    out.log_q.insert(out.log_q.end(), p.log_q.begin(), p.log_q.end());
   }
   return out;
 }

@@ -7,12 +7,15 @@
 //  - kImf: one GM-PHD update per model, normalised per model, fused per (component,
 //    measurement) with model probabilities computed in the log domain (section 3).
 #include <cmath>
+#include <cstdint>
+#include <iterator>
 #include <limits>
 #include <vector>
 
 #include "imfphd/filters/estimate.hpp"
 #include "imfphd/filters/gating.hpp"
 #include "imfphd/filters/gm_model.hpp"
+#include "imfphd/filters/parallel_for.hpp"
 #include "imfphd/reduction/reduction.hpp"
 
 namespace imfphd {
@@ -33,7 +36,9 @@ class LogSumAccumulator {
       peak_ = log_term;
     }
   }
-  double value() const { return sum_ > 0.0 ? peak_ + std::log(sum_) : -std::numeric_limits<double>::infinity(); }
+  double value() const {
+    return sum_ > 0.0 ? peak_ + std::log(sum_) : -std::numeric_limits<double>::infinity();
+  }
 
  private:
   double peak_;
@@ -81,26 +86,39 @@ class GmPhdEngine {
     components_ = std::move(predicted);
   }
 
-  // The scan's update: missed-detection terms followed by the gated detection terms.
+  // The scan's update: missed-detection terms followed by the gated detection terms. Terms, gating
+  // and the updated components are computed per component in chunks (threads); each chunk writes
+  // its own slot and the slots are joined in order, so the result does not depend on the threads.
   void update(const MeasurementColumns<NZ>& Z) {
     const std::size_t L = model_.noise.size();
-    std::vector<UpdateTerms<NX, NZ>> terms;
-    terms.reserve(components_.size() * L);
-    for (const auto& c : components_)
-      for (std::size_t u = 0; u < L; ++u) {
-        const auto& n = model_.noise[u];
+    const std::size_t J = components_.size();
+    std::vector<UpdateTerms<NX, NZ>> terms(J * L);
+    parallel_chunks(J, chunk_count(J, model_.threads), [&](std::size_t, std::size_t first, std::size_t last) {
+      for (std::size_t j = first; j < last; ++j) {
+        const auto& c = components_[j];
         const bool own = !c.models.empty();
-        terms.push_back(kalman_update_terms<NX, NZ>(own ? c.models[u].m : c.m, own ? c.models[u].P : c.P, model_.H,
-                                                    n.mu, n.R));
+        for (std::size_t u = 0; u < L; ++u) {
+          const auto& n = model_.noise[u];
+          terms[j * L + u] = kalman_update_terms<NX, NZ>(own ? c.models[u].m : c.m, own ? c.models[u].P : c.P,
+                                                         model_.H, n.mu, n.R);
+        }
       }
-    const GatedPairs pairs = gate_brute_force<NX, NZ>(terms, L, Z, model_.gate_threshold);
+    });
+    const GatedPairs pairs = model_.brute_force
+                                 ? gate_brute_force<NX, NZ>(terms, L, Z, model_.gate_threshold)
+                                 : gate_indexed<NX, NZ>(terms, L, Z, model_.gate_threshold, model_.threads);
     if (rule_ == GmUpdateRule::kImf)
       update_imf(Z, terms, pairs);
     else
       update_mixture(Z, terms, pairs);
   }
 
-  void reduce() { reduce_brute_force(components_, model_.reduction); }
+  void reduce() {
+    if (model_.brute_force)
+      reduce_brute_force(components_, model_.reduction);
+    else
+      reduce_bucketed(components_, model_.reduction, model_.merge_axes[0], model_.merge_axes[1]);
+  }
 
   // Every component with w above the threshold gives round(w) copies of its mean (Vo & Ma).
   std::vector<TargetEstimate> extract() const {
@@ -131,7 +149,8 @@ class GmPhdEngine {
     for (std::size_t u = 0; u < L; ++u) {
       double c_u = 0.0;
       for (std::size_t l = 0; l < L; ++l)
-        c_u += model_.transition(static_cast<Eigen::Index>(l), static_cast<Eigen::Index>(u)) * c.models[l].theta;
+        c_u +=
+            model_.transition(static_cast<Eigen::Index>(l), static_cast<Eigen::Index>(u)) * c.models[l].theta;
       auto& out = mixed[u];
       out.theta = c_u;
       out.m = StateVector<NX>::Zero(c.m.size());
@@ -142,11 +161,11 @@ class GmPhdEngine {
         continue;
       }
       for (std::size_t l = 0; l < L; ++l)
-        out.m += model_.transition(static_cast<Eigen::Index>(l), static_cast<Eigen::Index>(u)) * c.models[l].theta /
-                 c_u * c.models[l].m;
+        out.m += model_.transition(static_cast<Eigen::Index>(l), static_cast<Eigen::Index>(u)) *
+                 c.models[l].theta / c_u * c.models[l].m;
       for (std::size_t l = 0; l < L; ++l) {
-        const double a =
-            model_.transition(static_cast<Eigen::Index>(l), static_cast<Eigen::Index>(u)) * c.models[l].theta / c_u;
+        const double a = model_.transition(static_cast<Eigen::Index>(l), static_cast<Eigen::Index>(u)) *
+                         c.models[l].theta / c_u;
         const StateVector<NX> d = c.models[l].m - out.m;
         out.P += a * (c.models[l].P + d * d.transpose());
       }
@@ -175,46 +194,86 @@ class GmPhdEngine {
     return c.models.empty() ? log_delta_[u] : std::log(c.models[u].theta);
   }
 
+  // Per-measurement normalisers kappa + p_D sum w q, accumulated for every measurement in the
+  // order (component, model) as the serial loop over the pairs would: each measurement's pairs are
+  // gathered in component order (a counting sort), and the measurements run in parallel.
+  template <class LogTerm>
+  std::vector<double> log_normalisers(std::size_t M, std::size_t slots, const GatedPairs& pairs,
+                                      LogTerm&& log_term) const {
+    const std::size_t J = components_.size();
+    const std::size_t P = pairs.pair_count();
+    std::vector<std::size_t> start(M + 1, 0);
+    for (std::size_t p = 0; p < P; ++p) ++start[pairs.z[p] + 1];
+    for (std::size_t i = 0; i < M; ++i) start[i + 1] += start[i];
+    std::vector<std::uint32_t> owner(P), pair_of(P);
+    std::vector<std::size_t> fill(start.begin(), start.end() - 1);
+    for (std::size_t j = 0; j < J; ++j)
+      for (std::size_t p = pairs.offsets[j]; p < pairs.offsets[j + 1]; ++p) {
+        const std::size_t k = fill[pairs.z[p]]++;
+        owner[k] = static_cast<std::uint32_t>(j);
+        pair_of[k] = static_cast<std::uint32_t>(p);
+      }
+    const double log_kappa = std::log(model_.kappa);
+    std::vector<double> out(M * slots);
+    parallel_chunks(M, chunk_count(M, model_.threads, 256),
+                    [&](std::size_t, std::size_t first, std::size_t last) {
+                      std::vector<LogSumAccumulator> acc(slots, LogSumAccumulator(log_kappa));
+                      for (std::size_t i = first; i < last; ++i) {
+                        std::fill(acc.begin(), acc.end(), LogSumAccumulator(log_kappa));
+                        for (std::size_t k = start[i]; k < start[i + 1]; ++k)
+                          log_term(owner[k], pair_of[k], acc.data());
+                        for (std::size_t s2 = 0; s2 < slots; ++s2) out[i * slots + s2] = acc[s2].value();
+                      }
+                    });
+    return out;
+  }
+
   // Section 4 (and section 2 when L = 1).
   void update_mixture(const MeasurementColumns<NZ>& Z, const std::vector<UpdateTerms<NX, NZ>>& terms,
                       const GatedPairs& pairs) {
     const std::size_t L = model_.noise.size();
     const std::size_t J = components_.size();
+    const auto M = static_cast<std::size_t>(Z.cols());
     const double log_pD = std::log(model_.p_D);
-    std::vector<LogSumAccumulator> denominator(static_cast<std::size_t>(Z.cols()),
-                                               LogSumAccumulator(std::log(model_.kappa)));
-    for (std::size_t j = 0; j < J; ++j) {
-      const double log_w = log_pD + std::log(components_[j].w);
-      for (std::size_t p = pairs.offsets[j]; p < pairs.offsets[j + 1]; ++p)
-        for (std::size_t u = 0; u < L; ++u) denominator[pairs.z[p]].add(log_w + log_delta_[u] + pairs.log_q_of(p)[u]);
-    }
-    std::vector<double> log_denominator(denominator.size());
-    for (std::size_t i = 0; i < denominator.size(); ++i) log_denominator[i] = denominator[i].value();
+    std::vector<double> log_w(J);
+    for (std::size_t j = 0; j < J; ++j) log_w[j] = log_pD + std::log(components_[j].w);
+    const std::vector<double> log_denominator =
+        log_normalisers(M, 1, pairs, [&](std::size_t j, std::size_t p, LogSumAccumulator* acc) {
+          for (std::size_t u = 0; u < L; ++u) acc[0].add(log_w[j] + log_delta_[u] + pairs.log_q_of(p)[u]);
+        });
 
+    const std::size_t chunks = chunk_count(J, model_.threads);
+    std::vector<std::vector<Component>> parts(chunks);
+    parallel_chunks(J, chunks, [&](std::size_t part, std::size_t first, std::size_t last) {
+      auto& out_part = parts[part];
+      out_part.reserve((pairs.offsets[last] - pairs.offsets[first]) * L);
+      for (std::size_t j = first; j < last; ++j) {
+        const Component& c = components_[j];
+        for (std::size_t p = pairs.offsets[j]; p < pairs.offsets[j + 1]; ++p) {
+          const MeasurementVector<NZ> z = Z.col(pairs.z[p]);
+          for (std::size_t u = 0; u < L; ++u) {
+            const auto& t = terms[j * L + u];
+            if (!t.valid) continue;
+            Component out;
+            out.w = std::exp(log_w[j] + log_delta_[u] + pairs.log_q_of(p)[u] - log_denominator[pairs.z[p]]);
+            out.m = c.m + t.K * (z - t.eta);
+            out.P = t.P_post;
+            out.label = c.label;
+            out_part.push_back(std::move(out));
+          }
+        }
+      }
+    });
+    std::size_t total = J;
+    for (const auto& part : parts) total += part.size();
     std::vector<Component> updated;
-    updated.reserve(J + pairs.pair_count() * L);
+    updated.reserve(total);
     for (const auto& c : components_) {
       Component missed = c;
       missed.w *= 1.0 - model_.p_D;
       updated.push_back(std::move(missed));
     }
-    for (std::size_t j = 0; j < J; ++j) {
-      const Component& c = components_[j];
-      const double log_w = log_pD + std::log(c.w);
-      for (std::size_t p = pairs.offsets[j]; p < pairs.offsets[j + 1]; ++p) {
-        const MeasurementVector<NZ> z = Z.col(pairs.z[p]);
-        for (std::size_t u = 0; u < L; ++u) {
-          const auto& t = terms[j * L + u];
-          if (!t.valid) continue;
-          Component out;
-          out.w = std::exp(log_w + log_delta_[u] + pairs.log_q_of(p)[u] - log_denominator[pairs.z[p]]);
-          out.m = c.m + t.K * (z - t.eta);
-          out.P = t.P_post;
-          out.label = c.label;
-          updated.push_back(std::move(out));
-        }
-      }
-    }
+    for (auto& part : parts) std::move(part.begin(), part.end(), std::back_inserter(updated));
     components_ = std::move(updated);
   }
 
@@ -225,62 +284,65 @@ class GmPhdEngine {
     const std::size_t J = components_.size();
     const auto M = static_cast<std::size_t>(Z.cols());
     const double log_pD = std::log(model_.p_D);
+    std::vector<double> log_w(J);
+    for (std::size_t j = 0; j < J; ++j) log_w[j] = log_pD + std::log(components_[j].w);
     // Per-model normalisers kappa + p_D sum_t w_t q^u_t(z), indexed [z * L + u].
-    std::vector<LogSumAccumulator> denominator(M * L, LogSumAccumulator(std::log(model_.kappa)));
-    for (std::size_t j = 0; j < J; ++j) {
-      const double log_w = log_pD + std::log(components_[j].w);
-      for (std::size_t p = pairs.offsets[j]; p < pairs.offsets[j + 1]; ++p)
-        for (std::size_t u = 0; u < L; ++u) denominator[pairs.z[p] * L + u].add(log_w + pairs.log_q_of(p)[u]);
-    }
-    std::vector<double> log_denominator(denominator.size());
-    for (std::size_t i = 0; i < denominator.size(); ++i) log_denominator[i] = denominator[i].value();
+    const std::vector<double> log_denominator =
+        log_normalisers(M, L, pairs, [&](std::size_t j, std::size_t p, LogSumAccumulator* acc) {
+          for (std::size_t u = 0; u < L; ++u) acc[u].add(log_w[j] + pairs.log_q_of(p)[u]);
+        });
 
-    std::vector<Component> updated;
-    updated.reserve(J + pairs.pair_count());
-    for (const auto& c : components_) updated.push_back(missed_detection(c));
-
-    std::vector<double> log_theta(L), w_u(L);
-    std::vector<StateVector<NX>> m_u(L);
-    for (std::size_t j = 0; j < J; ++j) {
-      const Component& c = components_[j];
-      const double log_w = log_pD + std::log(c.w);
-      for (std::size_t p = pairs.offsets[j]; p < pairs.offsets[j + 1]; ++p) {
-        const std::size_t zi = pairs.z[p];
-        const MeasurementVector<NZ> z = Z.col(static_cast<Eigen::Index>(zi));
-        const double* log_q = pairs.log_q_of(p);
-        // Model likelihoods Lambda^u = c_u N(z; eta^u, S^u), normalised in the log domain.
-        for (std::size_t u = 0; u < L; ++u) log_theta[u] = log_prior_model(c, u) + log_q[u];
-        const double log_total = log_sum_exp(log_theta.data(), L);
-        if (!std::isfinite(log_total)) continue;
-        Component out;
-        out.label = c.label;
-        out.w = 0.0;
-        out.m = StateVector<NX>::Zero(c.m.size());
-        for (std::size_t u = 0; u < L; ++u) {
-          const auto& t = terms[j * L + u];
-          log_theta[u] -= log_total;
-          w_u[u] = std::exp(log_w + log_q[u] - log_denominator[zi * L + u]);
-          m_u[u] = (c.models.empty() ? c.m : c.models[u].m) + t.K * (z - t.eta);
-          const double theta = std::exp(log_theta[u]);
-          out.w += theta * w_u[u];
-          out.m += theta * m_u[u];
+    const std::size_t chunks = chunk_count(J, model_.threads);
+    std::vector<std::vector<Component>> parts(chunks);
+    parallel_chunks(J, chunks, [&](std::size_t part, std::size_t first, std::size_t last) {
+      auto& out_part = parts[part];
+      out_part.reserve(pairs.offsets[last] - pairs.offsets[first]);
+      std::vector<double> log_theta(L), theta(L), w_u(L);
+      std::vector<StateVector<NX>> m_u(L);
+      for (std::size_t j = first; j < last; ++j) {
+        const Component& c = components_[j];
+        for (std::size_t p = pairs.offsets[j]; p < pairs.offsets[j + 1]; ++p) {
+          const std::size_t zi = pairs.z[p];
+          const MeasurementVector<NZ> z = Z.col(static_cast<Eigen::Index>(zi));
+          const double* log_q = pairs.log_q_of(p);
+          // Model likelihoods Lambda^u = c_u N(z; eta^u, S^u), normalised in the log domain.
+          for (std::size_t u = 0; u < L; ++u) log_theta[u] = log_prior_model(c, u) + log_q[u];
+          const double log_total = log_sum_exp(log_theta.data(), L);
+          if (!std::isfinite(log_total)) continue;
+          Component out;
+          out.label = c.label;
+          out.w = 0.0;
+          out.m = StateVector<NX>::Zero(c.m.size());
+          for (std::size_t u = 0; u < L; ++u) {
+            const auto& t = terms[j * L + u];
+            log_theta[u] -= log_total;
+            w_u[u] = std::exp(log_w[j] + log_q[u] - log_denominator[zi * L + u]);
+            m_u[u] = (c.models.empty() ? c.m : c.models[u].m) + t.K * (z - t.eta);
+            theta[u] = std::exp(log_theta[u]);
+            out.w += theta[u] * w_u[u];
+            out.m += theta[u] * m_u[u];
+          }
+          out.P = StateCovariance<NX>::Zero(c.P.rows(), c.P.cols());
+          for (std::size_t u = 0; u < L; ++u) {
+            if (theta[u] == 0.0) continue;
+            const StateVector<NX> d = m_u[u] - out.m;
+            out.P += theta[u] * (terms[j * L + u].P_post + d * d.transpose());
+          }
+          symmetrize(out.P);
+          if (tracks_models()) {
+            out.models.resize(L);
+            for (std::size_t u = 0; u < L; ++u) out.models[u] = {theta[u], m_u[u], terms[j * L + u].P_post};
+          }
+          out_part.push_back(std::move(out));
         }
-        out.P = StateCovariance<NX>::Zero(c.P.rows(), c.P.cols());
-        for (std::size_t u = 0; u < L; ++u) {
-          const double theta = std::exp(log_theta[u]);
-          if (theta == 0.0) continue;
-          const StateVector<NX> d = m_u[u] - out.m;
-          out.P += theta * (terms[j * L + u].P_post + d * d.transpose());
-        }
-        symmetrize(out.P);
-        if (tracks_models()) {
-          out.models.resize(L);
-          for (std::size_t u = 0; u < L; ++u)
-            out.models[u] = {std::exp(log_theta[u]), m_u[u], terms[j * L + u].P_post};
-        }
-        updated.push_back(std::move(out));
       }
-    }
+    });
+    std::size_t total = J;
+    for (const auto& part : parts) total += part.size();
+    std::vector<Component> updated;
+    updated.reserve(total);
+    for (const auto& c : components_) updated.push_back(missed_detection(c));
+    for (auto& part : parts) std::move(part.begin(), part.end(), std::back_inserter(updated));
     components_ = std::move(updated);
   }
 

@@ -1,8 +1,10 @@
 #pragma once
 // The tracking model converted once to the sizes the filter engine runs on (fixed 4/2 for the
 // paper's model, dynamic otherwise), with the derived constants every scan needs.
+#include <algorithm>
 #include <cmath>
 #include <limits>
+#include <thread>
 #include <vector>
 
 #include "imfphd/filters/gm_component.hpp"
@@ -40,6 +42,9 @@ struct GmModel {
   double extraction_threshold = 0.5;
   Matrix transition;  // IMF model transition matrix P~ (L x L)
   bool default_transition = true;
+  std::size_t threads = 1;      // ExecutionParameters::threads
+  bool brute_force = false;     // gate and merge by brute force (the exactness oracle)
+  int merge_axes[2] = {0, -1};  // the state axes the bucketed merge indexes (H's position axes)
 
   static GmModel from(const TrackingModel& model) {
     model.validate();
@@ -57,12 +62,23 @@ struct GmModel {
     }
     g.H = model.measurement.H;
     g.p_D = model.measurement.p_D;
-    for (const auto& n : model.measurement.noise.components) g.noise.push_back({n.weight, n.mean, n.covariance});
+    for (const auto& n : model.measurement.noise.components)
+      g.noise.push_back({n.weight, n.mean, n.covariance});
     g.kappa = model.clutter.intensity();
     g.reduction = model.reduction;
     if (model.gating.enabled)
-      g.gate_threshold = chi2_inverse_cdf(model.gating.probability, static_cast<int>(model.measurement_dim()));
+      g.gate_threshold =
+          chi2_inverse_cdf(model.gating.probability, static_cast<int>(model.measurement_dim()));
     g.extraction_threshold = model.extraction.weight_threshold;
+    g.threads = model.execution.threads;
+    if (g.threads == 0) g.threads = std::max(1u, std::thread::hardware_concurrency());
+    // The state axis each of the first two measurement coordinates mostly reads.
+    for (Eigen::Index k = 0; k < std::min<Eigen::Index>(2, g.H.rows()); ++k) {
+      Eigen::Index best = 0;
+      g.H.row(k).cwiseAbs().maxCoeff(&best);
+      g.merge_axes[k] = static_cast<int>(best);
+    }
+    if (g.merge_axes[1] == g.merge_axes[0]) g.merge_axes[1] = -1;
     const auto L = static_cast<Eigen::Index>(g.noise.size());
     g.transition.resize(L, L);
     for (Eigen::Index l = 0; l < L; ++l)

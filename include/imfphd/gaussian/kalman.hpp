@@ -37,6 +37,8 @@ template <int NX, int NZ>
 struct UpdateTerms {
   MeasurementVector<NZ> eta;
   MeasurementCovariance<NZ> S_inv;
+  MeasurementVector<NZ>
+      S_diag;  // diagonal of S: the gate ellipse's per-axis half-widths are sqrt(gamma S_ii)
   GainMatrix<NX, NZ> K;
   StateCovariance<NX> P_post;
   double log_norm = 0.0;  // -(nz log 2 pi + log det S) / 2
@@ -59,6 +61,7 @@ UpdateTerms<NX, NZ> kalman_update_terms(const StateVector<NX>& m, const StateCov
   const GainMatrix<NX, NZ> PHt = P * H.transpose();
   MeasurementCovariance<NZ> S = H * PHt + R;
   symmetrize(S);
+  t.S_diag = S.diagonal();
   const Eigen::LLT<MeasurementCovariance<NZ>> llt(S);
   if (llt.info() != Eigen::Success) return t;
   const auto nz = static_cast<double>(S.rows());

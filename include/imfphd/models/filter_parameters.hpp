@@ -10,9 +10,9 @@
 namespace imfphd {
 
 struct ReductionParameters {
-  double prune_threshold = 1e-5;      // T
-  double merge_threshold = 4.0;       // U, squared Mahalanobis distance
-  std::size_t max_components = 100;   // J_max
+  double prune_threshold = 1e-5;     // T
+  double merge_threshold = 4.0;      // U, squared Mahalanobis distance
+  std::size_t max_components = 100;  // J_max
 };
 
 struct GatingParameters {
@@ -35,6 +35,11 @@ struct SmcParameters {
   std::size_t birth_particles_per_component = 5000;  // N_b
   std::size_t max_particles = 500000;                // N_max
   std::uint64_t seed = 1;
+};
+
+// How a filter runs, not what it computes: the output is identical for any thread count.
+struct ExecutionParameters {
+  std::size_t threads = 1;  // worker threads for the GM filters' update (1: the calling thread only)
 };
 
 }  // namespace imfphd

@@ -21,6 +21,7 @@ struct TrackingModel {
   ExtractionParameters extraction;
   ImfParameters imf;
   SmcParameters smc;
+  ExecutionParameters execution;
 
   Eigen::Index state_dim() const { return motion.dim(); }
   Eigen::Index measurement_dim() const { return measurement.dim(); }

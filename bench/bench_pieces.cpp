@@ -1,0 +1,108 @@
+// The pieces of one IMF-GM-PHD scan on the paper world tiled 25 times (about 2,500 components and
+// 350 measurements), so a regression shows which piece it comes from: the Kalman update terms
+// of one component and model, the indexed and brute-force gates, and the bucketed and brute-force
+// merges of the updated mixture.
+#include <benchmark/benchmark.h>
+
+#include "imfphd/filters/gm_engine.hpp"
+#include "imfphd/sim/simulate.hpp"
+
+namespace imfphd {
+namespace {
+
+struct PiecesState {
+  GmModel<4, 2> model;
+  MeasurementColumns<2> Z;
+  std::vector<GmComponent<4>> predicted;  // the intensity before the update
+  std::vector<GmComponent<4>> updated;    // after the update, before reduction
+  std::vector<UpdateTerms<4, 2>> terms;
+};
+
+const PiecesState& pieces() {
+  static const PiecesState state = [] {
+    PiecesState p;
+    const Scenario s = tile_scenario(paper_scenario(), 25);
+    const auto sim = simulate_run(s, 11, 0);
+    p.model = GmModel<4, 2>::from(s.model);
+    GmPhdEngine<4, 2> engine(p.model, GmUpdateRule::kImf);
+    auto columns = [](const MeasurementSet& Z) {
+      MeasurementColumns<2> out(2, Z.cols());
+      if (Z.cols() > 0) out = Z;
+      return out;
+    };
+    for (int k = 1; k <= 50; ++k) {
+      engine.predict();
+      engine.update(columns(sim.measurements.at(k)));
+      engine.reduce();
+    }
+    p.Z = columns(sim.measurements.at(51));
+    engine.predict();
+    p.predicted = engine.components();
+    engine.update(p.Z);
+    p.updated = engine.components();
+    prune(p.updated, p.model.reduction.prune_threshold);
+    for (const auto& c : p.predicted)
+      for (const auto& n : p.model.noise)
+        p.terms.push_back(kalman_update_terms<4, 2>(c.m, c.P, p.model.H, n.mu, n.R));
+    return p;
+  }();
+  return state;
+}
+
+void BM_KalmanUpdateTerms(benchmark::State& state) {
+  const auto& p = pieces();
+  const auto& c = p.predicted.front();
+  const auto& n = p.model.noise.back();
+  for (auto _ : state) benchmark::DoNotOptimize(kalman_update_terms<4, 2>(c.m, c.P, p.model.H, n.mu, n.R));
+}
+BENCHMARK(BM_KalmanUpdateTerms);
+
+void BM_ScorePair(benchmark::State& state) {
+  const auto& p = pieces();
+  const MeasurementVector<2> z = p.Z.col(0);
+  GatedPairs out;
+  out.models = p.model.noise.size();
+  for (auto _ : state) {
+    out.z.clear();
+    out.log_q.clear();
+    score_pair<4, 2>(p.terms, 0, out.models, z, std::numeric_limits<double>::infinity(), 0, out);
+    benchmark::DoNotOptimize(out.log_q.data());
+  }
+}
+BENCHMARK(BM_ScorePair);
+
+void BM_GateIndexed(benchmark::State& state) {
+  const auto& p = pieces();
+  for (auto _ : state)
+    benchmark::DoNotOptimize(gate_indexed<4, 2>(p.terms, p.model.noise.size(), p.Z, p.model.gate_threshold));
+  state.counters["components"] = static_cast<double>(p.predicted.size());
+  state.counters["measurements"] = static_cast<double>(p.Z.cols());
+}
+BENCHMARK(BM_GateIndexed)->Unit(benchmark::kMicrosecond);
+
+void BM_GateBruteForce(benchmark::State& state) {
+  const auto& p = pieces();
+  for (auto _ : state)
+    benchmark::DoNotOptimize(
+        gate_brute_force<4, 2>(p.terms, p.model.noise.size(), p.Z, p.model.gate_threshold));
+}
+BENCHMARK(BM_GateBruteForce)->Unit(benchmark::kMicrosecond);
+
+void BM_MergeBucketed(benchmark::State& state) {
+  const auto& p = pieces();
+  for (auto _ : state)
+    benchmark::DoNotOptimize(merge_bucketed(p.updated, p.model.reduction.merge_threshold,
+                                            p.model.merge_axes[0], p.model.merge_axes[1]));
+  state.counters["components"] = static_cast<double>(p.updated.size());
+}
+BENCHMARK(BM_MergeBucketed)->Unit(benchmark::kMicrosecond);
+
+void BM_MergeBruteForce(benchmark::State& state) {
+  const auto& p = pieces();
+  for (auto _ : state)
+    benchmark::DoNotOptimize(merge_brute_force(p.updated, p.model.reduction.merge_threshold));
+}
+BENCHMARK(BM_MergeBruteForce)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace imfphd

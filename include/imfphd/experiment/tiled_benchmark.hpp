@@ -1,0 +1,41 @@
+#pragma once
+// The tiled paper world benchmark behind `imfphd bench` (issue 5): T copies of the paper world
+// side by side (tile_scenario), each filter run over one simulated run, with the time of
+// filter.step(Z) (predict, update, reduce, extract; not the simulation) measured per scan.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "imfphd/filters/filter_kind.hpp"
+
+namespace imfphd {
+
+struct TiledBenchOptions {
+  std::vector<int> tiles = {1, 10, 100, 1000, 2500};
+  int scans = 30;  // timed scans
+  int warmup = 5;  // untimed scans just before the timed ones
+  // The first scan counted as warm-up-or-timed is this one; earlier scans run untimed so the
+  // filter holds every target (all four paper targets are alive from scan 40 on).
+  int first_scan = 41;
+  std::vector<FilterKind> filters = {FilterKind::kImfGmPhd};
+  std::size_t threads = 1;  // ExecutionParameters::threads of every filter
+  std::uint64_t seed = 1;   // simulation master seed (run 0)
+};
+
+// One row per (tiles, filter), with the keys of the JSON `imfphd bench` writes.
+struct TiledBenchRow {
+  int tiles = 0;
+  std::size_t targets = 0;             // most targets alive on a timed scan
+  double measurements_per_scan = 0.0;  // mean over the timed scans
+  double components = 0.0;             // mean components held after reduction on the timed scans
+  std::string filter;
+  std::size_t threads = 1;
+  double ms_per_scan_median = 0.0;
+  double ms_per_scan_p90 = 0.0;
+};
+
+// The filters assume the true (oracle) noise mixture. Throws InvalidArgument on bad options
+// (tiles < 1, scans < 1, warmup < 0, or more scans than the scenario has).
+std::vector<TiledBenchRow> run_tiled_benchmark(const TiledBenchOptions& options);
+
+}  // namespace imfphd

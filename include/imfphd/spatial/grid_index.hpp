@@ -1,0 +1,97 @@
+#pragma once
+// A uniform grid over points in one or two dimensions (a counting sort into cells), used to find
+// the points inside an axis-aligned box without looking at every point: gating looks up the
+// measurements in a gate's bounding box, merging the components near a merge head.
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+namespace imfphd {
+
+class GridIndex {
+ public:
+  // Point i has coordinates x[i] and, when y is not null, y[i]. About one point per cell.
+  void build(const double* x, const double* y, std::size_t n) {
+    n_ = n;
+    two_d_ = y != nullptr;
+    lo_[0] = lo_[1] = 0.0;
+    double hi[2] = {0.0, 0.0};
+    if (n > 0) {
+      lo_[0] = hi[0] = x[0];
+      if (two_d_) lo_[1] = hi[1] = y[0];
+    }
+    for (std::size_t i = 0; i < n; ++i) {
+      lo_[0] = std::min(lo_[0], x[i]);
+      hi[0] = std::max(hi[0], x[i]);
+      if (two_d_) {
+        lo_[1] = std::min(lo_[1], y[i]);
+        hi[1] = std::max(hi[1], y[i]);
+      }
+    }
+    const double ex = hi[0] - lo_[0], ey = two_d_ ? hi[1] - lo_[1] : 0.0;
+    const double count = static_cast<double>(std::max<std::size_t>(n, 1));
+    double cell = two_d_ ? std::sqrt(ex * ey / count) : ex / count;
+    cell = std::max({cell, std::max(ex, ey) / count, 1e-300});
+    cells_[0] = cells_[1] = 1;
+    for (;;) {
+      cells_[0] = static_cast<std::size_t>(ex / cell) + 1;
+      cells_[1] = two_d_ ? static_cast<std::size_t>(ey / cell) + 1 : 1;
+      if (cells_[0] * cells_[1] <= 4 * n + 16) break;
+      cell *= 2.0;
+    }
+    inv_cell_ = 1.0 / cell;
+    start_.assign(cells_[0] * cells_[1] + 1, 0);
+    cell_of_.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      cell_of_[i] = static_cast<std::uint32_t>(cell_index(x[i], two_d_ ? y[i] : 0.0));
+      ++start_[cell_of_[i] + 1];
+    }
+    for (std::size_t c = 1; c < start_.size(); ++c) start_[c] += start_[c - 1];
+    items_.resize(n);
+    fill_ = start_;
+    // Increasing point index within every cell.
+    for (std::size_t i = 0; i < n; ++i) items_[fill_[cell_of_[i]]++] = static_cast<std::uint32_t>(i);
+  }
+
+  std::size_t size() const { return n_; }
+
+  // Calls f(i) for every point i in a cell that meets [x0, x1] x [y0, y1] (a superset of the
+  // points in the box; the caller applies its exact test). Cells are visited row by row.
+  template <class F>
+  void visit(double x0, double x1, double y0, double y1, F&& f) const {
+    if (n_ == 0 || !(x0 <= x1)) return;
+    const std::size_t cx0 = clamp_axis(x0, 0), cx1 = clamp_axis(x1, 0);
+    std::size_t cy0 = 0, cy1 = 0;
+    if (two_d_) {
+      if (!(y0 <= y1)) return;
+      cy0 = clamp_axis(y0, 1);
+      cy1 = clamp_axis(y1, 1);
+    }
+    for (std::size_t cy = cy0; cy <= cy1; ++cy) {
+      const std::size_t row = cy * cells_[0];
+      for (std::size_t p = start_[row + cx0]; p < start_[row + cx1 + 1]; ++p) f(items_[p]);
+    }
+  }
+
+ private:
+  std::size_t clamp_axis(double v, int axis) const {
+    const double c = std::floor((v - lo_[axis]) * inv_cell_);
+    if (!(c > 0.0)) return 0;
+    const auto last = static_cast<double>(cells_[axis] - 1);
+    return static_cast<std::size_t>(std::min(c, last));
+  }
+  std::size_t cell_index(double x, double y) const {
+    return clamp_axis(x, 0) + (two_d_ ? clamp_axis(y, 1) * cells_[0] : 0);
+  }
+
+  std::size_t n_ = 0;
+  bool two_d_ = false;
+  double lo_[2] = {0.0, 0.0};
+  double inv_cell_ = 1.0;
+  std::size_t cells_[2] = {1, 1};
+  std::vector<std::size_t> start_, fill_;
+  std::vector<std::uint32_t> cell_of_, items_;
+};
+
+}  // namespace imfphd

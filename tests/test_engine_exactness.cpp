@@ -1,0 +1,98 @@
+// The indexed gate and the bucketed merge against the brute-force oracle: the paper scenario run
+// through both paths must give the same components, bit for bit, after every scan, and the same
+// again on two threads.
+#include <gtest/gtest.h>
+
+#include "imfphd/filters/gm_engine.hpp"
+#include "imfphd/sim/simulate.hpp"
+
+namespace imfphd {
+namespace {
+
+using Engine = GmPhdEngine<4, 2>;
+
+MeasurementColumns<2> columns(const MeasurementSet& Z) {
+  MeasurementColumns<2> out(2, Z.cols());
+  if (Z.cols() > 0) out = Z;
+  return out;
+}
+
+void expect_same(const Engine& a, const Engine& b, int k) {
+  ASSERT_EQ(a.components().size(), b.components().size()) << "scan " << k;
+  for (std::size_t j = 0; j < a.components().size(); ++j) {
+    const auto& x = a.components()[j];
+    const auto& y = b.components()[j];
+    ASSERT_EQ(x.w, y.w) << "scan " << k << " component " << j;
+    ASSERT_EQ(x.label, y.label) << "scan " << k << " component " << j;
+    ASSERT_TRUE(x.m == y.m) << "scan " << k << " component " << j;
+    ASSERT_TRUE(x.P == y.P) << "scan " << k << " component " << j;
+    ASSERT_EQ(x.models.size(), y.models.size());
+    for (std::size_t u = 0; u < x.models.size(); ++u) {
+      ASSERT_EQ(x.models[u].theta, y.models[u].theta);
+      ASSERT_TRUE(x.models[u].m == y.models[u].m);
+      ASSERT_TRUE(x.models[u].P == y.models[u].P);
+    }
+  }
+}
+
+void run_both(GmModel<4, 2> model, GmUpdateRule rule, int scans = 100) {
+  const Scenario s = paper_scenario();
+  const auto sim = simulate_run(s, 7, 3);
+  model.brute_force = true;
+  model.threads = 1;
+  Engine oracle(model, rule);
+  model.brute_force = false;
+  Engine fast(model, rule);
+  model.threads = 2;
+  Engine fast2(model, rule);
+  std::size_t merged_somewhere = 0;
+  for (int k = 1; k <= scans; ++k) {
+    const auto Z = columns(sim.measurements.at(k));
+    for (Engine* e : {&oracle, &fast, &fast2}) {
+      e->predict();
+      e->update(Z);
+    }
+    expect_same(oracle, fast, k);
+    expect_same(oracle, fast2, k);
+    const std::size_t before = oracle.components().size();
+    for (Engine* e : {&oracle, &fast, &fast2}) e->reduce();
+    merged_somewhere += before - oracle.components().size();
+    expect_same(oracle, fast, k);
+    expect_same(oracle, fast2, k);
+    const auto a = oracle.extract();
+    const auto b = fast.extract();
+    ASSERT_EQ(a.size(), b.size());
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      EXPECT_TRUE(a[i].x == b[i].x);
+      EXPECT_EQ(a[i].label, b[i].label);
+    }
+  }
+  EXPECT_GT(merged_somewhere, 0u);  // the reduction had work to do
+}
+
+GmModel<4, 2> paper_model() {
+  return GmModel<4, 2>::from(paper_scenario().model);
+}
+
+TEST(EngineExactness, IndexedImfGmPhdEqualsBruteForceOnPaperScenario) {
+  run_both(paper_model(), GmUpdateRule::kImf);
+}
+
+TEST(EngineExactness, IndexedMixtureGmPhdEqualsBruteForceOnPaperScenario) {
+  run_both(paper_model(), GmUpdateRule::kMixture);
+}
+
+TEST(EngineExactness, IndexedGmPhdEqualsBruteForceOnPaperScenario) {
+  const auto full = paper_model();
+  run_both(full.with_single_noise(full.noise[0]), GmUpdateRule::kMixture);
+  run_both(full.with_single_noise(full.noise[1]), GmUpdateRule::kMixture);
+}
+
+TEST(EngineExactness, IndexedImfWithTransitionMatrixEqualsBruteForce) {
+  TrackingModel m = paper_scenario().model;
+  m.imf.transition = Matrix{{0.9, 0.1}, {0.2, 0.8}};
+  run_both(GmModel<4, 2>::from(m), GmUpdateRule::kImf, 40);
+}
+
+}  // namespace
+}  // namespace imfphd

@@ -1,0 +1,87 @@
+// The bucketed greedy merge gives exactly merge_brute_force's result: same heads in the same
+// order, same members, same moments (per-model moments too).
+#include <gtest/gtest.h>
+
+#include "imfphd/reduction/reduction.hpp"
+#include "imfphd/sim/random.hpp"
+
+namespace imfphd {
+namespace {
+
+std::vector<GmComponent<4>> clustered(Rng& rng, std::size_t clusters, std::size_t per_cluster,
+                                      bool with_models) {
+  std::vector<GmComponent<4>> out;
+  for (std::size_t c = 0; c < clusters; ++c) {
+    const double cx = 2000.0 * uniform01(rng), cy = 2000.0 * uniform01(rng);
+    for (std::size_t i = 0; i < per_cluster; ++i) {
+      GmComponent<4> g;
+      // Equal weights now and then, so ties are broken by index.
+      g.w = i % 7 == 0 ? 0.25 : uniform01(rng);
+      const double spread = std::pow(10.0, 2.0 * uniform01(rng) - 1.0);
+      g.m << cx + spread * standard_normal(rng), standard_normal(rng), cy + spread * standard_normal(rng),
+          standard_normal(rng);
+      Eigen::Matrix4d A = Eigen::Matrix4d::Random();
+      g.P = std::pow(10.0, 2.0 * uniform01(rng) - 1.0) *
+            (A * A.transpose() + 0.1 * Eigen::Matrix4d::Identity());
+      g.label = static_cast<Label>(out.size() + 1);
+      if (with_models)
+        for (int u = 0; u < 2; ++u) g.models.push_back({u == 0 ? 0.3 : 0.7, g.m, g.P * (1.0 + u)});
+      out.push_back(g);
+    }
+  }
+  return out;
+}
+
+void expect_same(const std::vector<GmComponent<4>>& a, const std::vector<GmComponent<4>>& b) {
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t j = 0; j < a.size(); ++j) {
+    ASSERT_EQ(a[j].w, b[j].w) << j;
+    ASSERT_EQ(a[j].label, b[j].label) << j;
+    ASSERT_TRUE(a[j].m == b[j].m) << j;
+    ASSERT_TRUE(a[j].P == b[j].P) << j;
+    ASSERT_EQ(a[j].models.size(), b[j].models.size());
+    for (std::size_t u = 0; u < a[j].models.size(); ++u) {
+      ASSERT_EQ(a[j].models[u].theta, b[j].models[u].theta);
+      ASSERT_TRUE(a[j].models[u].m == b[j].models[u].m);
+      ASSERT_TRUE(a[j].models[u].P == b[j].models[u].P);
+    }
+  }
+}
+
+TEST(FastReduction, BucketedMergeEqualsBruteForceMerge) {
+  Rng rng(3);
+  for (bool with_models : {false, true}) {
+    const auto components = clustered(rng, 40, 25, with_models);
+    const auto oracle = merge_brute_force(components, 4.0);
+    ASSERT_LT(oracle.size(), components.size() * 3 / 4);  // plenty of merging happened
+    ASSERT_GT(oracle.size(), 40u);
+    expect_same(oracle, merge_bucketed(components, 4.0, 0, 2));
+    expect_same(oracle, merge_bucketed(components, 4.0, 2, -1));  // one indexed axis
+    expect_same(oracle, merge_bucketed(components, 4.0, 1, 3));   // the velocity axes work too
+  }
+}
+
+TEST(FastReduction, BucketedMergeHandlesLargeThresholdAndEmptyInput) {
+  Rng rng(8);
+  const auto components = clustered(rng, 10, 10, false);
+  expect_same(merge_brute_force(components, 400.0), merge_bucketed(components, 400.0, 0, 2));
+  const double inf = std::numeric_limits<double>::infinity();
+  expect_same(merge_brute_force(components, inf), merge_bucketed(components, inf, 0, 2));
+  EXPECT_TRUE(merge_bucketed(std::vector<GmComponent<4>>{}, 4.0, 0, 2).empty());
+}
+
+TEST(FastReduction, ReduceBucketedEqualsReduceBruteForce) {
+  Rng rng(12);
+  auto a = clustered(rng, 30, 20, false);
+  for (std::size_t i = 0; i < a.size(); i += 5) a[i].w = 1e-7;  // some are pruned
+  auto b = a;
+  ReductionParameters params;
+  params.max_components = 50;
+  reduce_brute_force(a, params);
+  reduce_bucketed(b, params, 0, 2);
+  expect_same(a, b);
+  EXPECT_EQ(a.size(), 50u);
+}
+
+}  // namespace
+}  // namespace imfphd
