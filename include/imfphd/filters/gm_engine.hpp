@@ -93,20 +93,32 @@ class GmPhdEngine {
     const std::size_t L = model_.noise.size();
     const std::size_t J = components_.size();
     std::vector<UpdateTerms<NX, NZ>> terms(J * L);
+    const auto moments = [&](std::size_t j, std::size_t u) -> std::pair<const StateVector<NX>&, const StateCovariance<NX>&> {
+      const auto& c = components_[j];
+      if (c.models.empty()) return {c.m, c.P};
+      return {c.models[u].m, c.models[u].P};
+    };
     parallel_chunks(J, chunk_count(J, model_.threads), [&](std::size_t, std::size_t first, std::size_t last) {
-      for (std::size_t j = first; j < last; ++j) {
-        const auto& c = components_[j];
-        const bool own = !c.models.empty();
+      for (std::size_t j = first; j < last; ++j)
         for (std::size_t u = 0; u < L; ++u) {
           const auto& n = model_.noise[u];
-          terms[j * L + u] = kalman_update_terms<NX, NZ>(own ? c.models[u].m : c.m, own ? c.models[u].P : c.P,
-                                                         model_.H, n.mu, n.R);
+          const auto [m, P] = moments(j, u);
+          terms[j * L + u] = kalman_innovation_terms<NX, NZ>(m, P, model_.H, n.mu, n.R);
         }
-      }
     });
     const GatedPairs pairs = model_.brute_force
                                  ? gate_brute_force<NX, NZ>(terms, L, Z, model_.gate_threshold)
                                  : gate_indexed<NX, NZ>(terms, L, Z, model_.gate_threshold, model_.threads);
+    // Gains and posterior covariances only where a measurement gated.
+    parallel_chunks(J, chunk_count(J, model_.threads), [&](std::size_t, std::size_t first, std::size_t last) {
+      for (std::size_t j = first; j < last; ++j) {
+        if (pairs.offsets[j] == pairs.offsets[j + 1]) continue;
+        for (std::size_t u = 0; u < L; ++u) {
+          const auto [m, P] = moments(j, u);
+          kalman_gain_terms<NX, NZ>(terms[j * L + u], P, model_.H, model_.noise[u].R);
+        }
+      }
+    });
     if (rule_ == GmUpdateRule::kImf)
       update_imf(Z, terms, pairs);
     else
@@ -306,7 +318,10 @@ class GmPhdEngine {
           const MeasurementVector<NZ> z = Z.col(static_cast<Eigen::Index>(zi));
           const double* log_q = pairs.log_q_of(p);
           // Model likelihoods Lambda^u = c_u N(z; eta^u, S^u), normalised in the log domain.
-          for (std::size_t u = 0; u < L; ++u) log_theta[u] = log_prior_model(c, u) + log_q[u];
+          // A model whose innovation covariance failed contributes nothing (theta^u = 0).
+          for (std::size_t u = 0; u < L; ++u)
+            log_theta[u] = terms[j * L + u].valid ? log_prior_model(c, u) + log_q[u]
+                                                  : -std::numeric_limits<double>::infinity();
           const double log_total = log_sum_exp(log_theta.data(), L);
           if (!std::isfinite(log_total)) continue;
           Component out;
@@ -317,7 +332,8 @@ class GmPhdEngine {
             const auto& t = terms[j * L + u];
             log_theta[u] -= log_total;
             w_u[u] = std::exp(log_w[j] + log_q[u] - log_denominator[zi * L + u]);
-            m_u[u] = (c.models.empty() ? c.m : c.models[u].m) + t.K * (z - t.eta);
+            const StateVector<NX>& prior = c.models.empty() ? c.m : c.models[u].m;
+            m_u[u] = t.valid ? StateVector<NX>(prior + t.K * (z - t.eta)) : prior;
             theta[u] = std::exp(log_theta[u]);
             out.w += theta[u] * w_u[u];
             out.m += theta[u] * m_u[u];
@@ -331,7 +347,8 @@ class GmPhdEngine {
           symmetrize(out.P);
           if (tracks_models()) {
             out.models.resize(L);
-            for (std::size_t u = 0; u < L; ++u) out.models[u] = {theta[u], m_u[u], terms[j * L + u].P_post};
+            for (std::size_t u = 0; u < L; ++u)
+              out.models[u] = {theta[u], m_u[u], terms[j * L + u].valid ? terms[j * L + u].P_post : c.models[u].P};
           }
           out_part.push_back(std::move(out));
         }

@@ -52,14 +52,16 @@ struct UpdateTerms {
   double log_likelihood_at(double d2) const { return log_norm - 0.5 * d2; }
 };
 
+// The innovation part of the terms (eta, S^-1, log-normaliser): all that gating and the
+// likelihood need. Cheap, so it is computed for every component; the gain and posterior
+// covariance follow only for components that gate at least one measurement.
 template <int NX, int NZ>
-UpdateTerms<NX, NZ> kalman_update_terms(const StateVector<NX>& m, const StateCovariance<NX>& P,
-                                        const MeasurementMatrix<NZ, NX>& H, const MeasurementVector<NZ>& mu,
-                                        const MeasurementCovariance<NZ>& R) {
+UpdateTerms<NX, NZ> kalman_innovation_terms(const StateVector<NX>& m, const StateCovariance<NX>& P,
+                                            const MeasurementMatrix<NZ, NX>& H, const MeasurementVector<NZ>& mu,
+                                            const MeasurementCovariance<NZ>& R) {
   UpdateTerms<NX, NZ> t;
   t.eta = H * m + mu;
-  const GainMatrix<NX, NZ> PHt = P * H.transpose();
-  MeasurementCovariance<NZ> S = H * PHt + R;
+  MeasurementCovariance<NZ> S = H * P * H.transpose() + R;
   symmetrize(S);
   t.S_diag = S.diagonal();
   const Eigen::LLT<MeasurementCovariance<NZ>> llt(S);
@@ -68,14 +70,35 @@ UpdateTerms<NX, NZ> kalman_update_terms(const StateVector<NX>& m, const StateCov
   double log_det = 0.0;
   for (Eigen::Index i = 0; i < S.rows(); ++i) log_det += std::log(llt.matrixLLT()(i, i));
   t.log_norm = -0.5 * (nz * kLogTwoPi + 2.0 * log_det);
-  t.S_inv = llt.solve(MeasurementCovariance<NZ>::Identity(S.rows(), S.cols()));
+  if constexpr (NZ != Eigen::Dynamic && NZ <= 4) {
+    t.S_inv = S.inverse();  // closed form for small fixed sizes; S is known positive definite here
+  } else {
+    t.S_inv = llt.solve(MeasurementCovariance<NZ>::Identity(S.rows(), S.cols()));
+  }
   symmetrize(t.S_inv);
-  t.K = PHt * t.S_inv;
+  t.valid = t.S_inv.allFinite() && std::isfinite(t.log_norm);
+  return t;
+}
+
+// Completes innovation terms with the gain K = P H' S^-1 and the Joseph-form posterior covariance.
+template <int NX, int NZ>
+void kalman_gain_terms(UpdateTerms<NX, NZ>& t, const StateCovariance<NX>& P, const MeasurementMatrix<NZ, NX>& H,
+                       const MeasurementCovariance<NZ>& R) {
+  if (!t.valid) return;
+  t.K = P * H.transpose() * t.S_inv;
   // Joseph form: (I - K H) P (I - K H)' + K R K' stays symmetric positive definite under round-off.
   const StateCovariance<NX> I_KH = StateCovariance<NX>::Identity(P.rows(), P.cols()) - t.K * H;
   t.P_post = I_KH * P * I_KH.transpose() + t.K * R * t.K.transpose();
   symmetrize(t.P_post);
-  t.valid = t.S_inv.allFinite() && t.P_post.allFinite();
+  t.valid = t.K.allFinite() && t.P_post.allFinite();
+}
+
+template <int NX, int NZ>
+UpdateTerms<NX, NZ> kalman_update_terms(const StateVector<NX>& m, const StateCovariance<NX>& P,
+                                        const MeasurementMatrix<NZ, NX>& H, const MeasurementVector<NZ>& mu,
+                                        const MeasurementCovariance<NZ>& R) {
+  UpdateTerms<NX, NZ> t = kalman_innovation_terms<NX, NZ>(m, P, H, mu, R);
+  kalman_gain_terms<NX, NZ>(t, P, H, R);
   return t;
 }
 
