@@ -84,3 +84,6 @@ endif()
 if(IMFPHD_FUZZ)
   add_subdirectory(fuzz)
 endif()
+if(IMFPHD_BUILD_BENCH)
+  add_subdirectory(tools)  # tools/long_run: long programs, not in the default test run
+endif()
