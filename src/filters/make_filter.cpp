@@ -1,10 +1,10 @@
-#include "imfphd/core/error.hpp"
 #include "imfphd/filters/phd_filter.hpp"
+#include "imfphd/filters/smc_phd.hpp"
 
 namespace imfphd {
 
 std::unique_ptr<PhdFilter> make_filter(FilterKind kind, const TrackingModel& model) {
-  if (kind == FilterKind::kSmcPhd) throw InvalidArgument("smc-phd is not available in this build yet");
+  if (kind == FilterKind::kSmcPhd) return make_smc_phd_filter(model);
   return make_gm_filter(kind, model);
 }
 
