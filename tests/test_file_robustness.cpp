@@ -8,6 +8,8 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -166,24 +168,45 @@ TEST(FileRobustness, SparseGigabyteFileIsRejectedAfterOneMebibyte) {
   fs::remove(path);
 }
 
-// Every file under `dir` through `body`; a broken invariant throws fuzz::FuzzFailure.
-template <typename Body>
-std::size_t replay(const fs::path& dir, Body body) {
+using FuzzBody = void (*)(const std::uint8_t*, std::size_t);
+
+// Runs in a death-test child, so a hang (alarm) or a crash fails one input instead of the suite.
+[[noreturn]] void replay_in_child(FuzzBody body, const std::string& bytes) {
+  ::alarm(30);
+  try {
+    body(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size());
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s\n", e.what());
+    std::_Exit(2);
+  }
+  std::_Exit(0);
+}
+
+// Every file under `dir` through `body`; returns how many there were.
+std::size_t replay(const fs::path& dir, FuzzBody body) {
   std::size_t count = 0;
   if (!fs::exists(dir)) return 0;
   for (const auto& entry : fs::recursive_directory_iterator(dir)) {
     if (!entry.is_regular_file()) continue;
     std::ifstream in(entry.path(), std::ios::binary);
     const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    SCOPED_TRACE(entry.path().string());
-    EXPECT_NO_THROW(body(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()));
+    EXPECT_EXIT(replay_in_child(body, bytes), ::testing::ExitedWithCode(0), "") << entry.path().string();
     ++count;
   }
   return count;
 }
 
+// Inputs the fuzzers found (reported to the lead); both are undefined behaviour that the clang
+// fuzz build's UBSan reports, while this GCC build happens to get through them:
+// - regressions/fuzz_filter_scan/grid_index_extent_overflow: points spanning more than DBL_MAX
+//   make GridIndex::build cast NaN to size_t (include/imfphd/spatial/grid_index.hpp); with other
+//   points it loops forever (NumericalExtremes.MeasurementsSpanningMoreThanDblMaxDoNotHang).
+// - regressions/fuzz_scenario_toml/toml_unreachable_nonascii_whitespace: toml++ 3.3.0 reaches
+//   TOML_UNREACHABLE in is_non_ascii_horizontal_whitespace for U+00A1..U+0499 where whitespace may
+//   appear (for example 'name = \u0144').
 TEST(FileRobustness, KeptFuzzInputsReplayCleanly) {
-  const auto run = [&](const std::string& target, auto body) {
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  const auto run = [&](const std::string& target, FuzzBody body) {
     const std::size_t kept = replay(kDataDir / "regressions" / target, body);
     const std::size_t seeds = replay(kSourceDir / "fuzz/corpus" / target, body);
     EXPECT_GT(kept + seeds, 0u) << target << ": nothing to replay";

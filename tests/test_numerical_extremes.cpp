@@ -5,10 +5,12 @@
 // the component count within J_max (GM) or the particle cap (SMC), and the mass the update adds
 // bounded by the number of measurements (each measurement contributes at most one target).
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 #include <memory>
 #include <string>
@@ -184,9 +186,8 @@ TEST_P(NumericalExtremes, CoordinatesNearOneBillionTrackLikeCoordinatesNearZero)
 TEST_P(NumericalExtremes, MeasurementsFarOutsideTheModelAreHarmless) {
   const TrackingModel model = test_model();
   auto filter = make_filter(GetParam(), model);
-  const double huge = std::numeric_limits<double>::max();
-  const double values[] = {1e9,    -1e9, 1e154, 1e300,
-                           -1e300, huge, -huge, std::numeric_limits<double>::denorm_min()};
+  // Each scan's points span at most 2e300 (a spread beyond DBL_MAX is the next test).
+  const double values[] = {1e9, -1e9, 1e154, 1e300, -1e300, std::numeric_limits<double>::denorm_min()};
   int k = 0;
   for (const double v : values) {
     MeasurementSet Z(2, 3);
@@ -194,6 +195,29 @@ TEST_P(NumericalExtremes, MeasurementsFarOutsideTheModelAreHarmless) {
     step_and_check(*filter, model, Z, "value " + std::to_string(v) + " scan " + std::to_string(++k));
     if (HasFatalFailure()) return;
   }
+}
+
+// KNOWN BUG (reported to the lead; include/imfphd/spatial/grid_index.hpp, GridIndex::build): when
+// one scan holds DBL_MAX and -DBL_MAX (both finite, both accepted by the CSV reader) the extent
+// hi - lo overflows to infinity, ey / cell is inf / inf = NaN, its cast to size_t is undefined, and
+// the cell-doubling loop never ends: update() hangs. The scan runs in a child process with a 10 s
+// alarm so the bug fails this test instead of hanging the suite.
+// Runs in the death-test child: exit 0 when the scan completes with a finite mass.
+[[noreturn]] void step_on_a_scan_spanning_more_than_dbl_max(FilterKind kind) {
+  ::alarm(10);
+  const TrackingModel model = test_model();
+  const double huge = std::numeric_limits<double>::max();
+  auto filter = make_filter(kind, model);
+  MeasurementSet Z(2, 3);
+  Z << huge, huge, 100.0, huge, -huge, 100.0;
+  filter->step(Z);
+  std::exit(std::isfinite(filter->expected_target_count()) ? 0 : 3);
+}
+
+TEST_P(NumericalExtremes, MeasurementsSpanningMoreThanDblMaxDoNotHang) {
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  EXPECT_EXIT(step_on_a_scan_spanning_more_than_dbl_max(GetParam()), ::testing::ExitedWithCode(0), "")
+      << "BUG: a scan holding DBL_MAX and -DBL_MAX hangs (or breaks) the update";
 }
 
 // Measurement noise scaled to s R for each component; the scenario's measurements use it too.
