@@ -1,3 +1,4 @@
+#include <algorithm>
 // `imfphd run`: the paper's Monte Carlo experiment. Output folder layout:
 //   summary.md, summary.json         the result for people and for programs (summary.json depends only
 //                                    on the scenario, seed, runs, filters and metric; never on --threads)
@@ -36,6 +37,7 @@ struct RunOptions {
   std::size_t threads = 0;
   std::uint64_t seed = 1;
   std::vector<std::string> filters;
+  std::vector<std::size_t> smc_particles;
   double c = 20.0;
   double p = 1.0;
   std::string out = "out/run";
@@ -45,11 +47,11 @@ struct RunOptions {
 constexpr int kInterruptedStatus = 130;
 
 void print_table(const ExperimentResult& result) {
-  std::cout << std::left << std::setw(16) << "filter" << std::right << std::setw(11) << "mean OSPA"
+  std::cout << std::left << std::setw(20) << "filter" << std::right << std::setw(11) << "mean OSPA"
             << std::setw(12) << "mean GOSPA" << std::setw(12) << "card. err." << std::setw(13)
             << "ms per scan" << '\n';
   for (const FilterSummary& f : result.filters)
-    std::cout << std::left << std::setw(16) << filter_name(f.kind) << std::right << std::fixed
+    std::cout << std::left << std::setw(20) << f.name << std::right << std::fixed
               << std::setprecision(3) << std::setw(11) << f.mean.ospa << std::setw(12) << f.mean.gospa
               << std::setw(12) << f.cardinality_error << std::setw(13) << f.ms_per_scan << '\n';
   std::cout << std::defaultfloat;
@@ -74,6 +76,11 @@ void add_run_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--filters", opts->filters, "Comma-separated filters (default: all): " + filter_names())
       ->delimiter(',');
+  cmd->add_option("--smc-particles", opts->smc_particles,
+                  "Particle sweep for smc-phd: particles per expected target, comma separated "
+                  "(e.g. 1000,10000,100000); each value is its own entry smc-phd-rho<N>")
+      ->delimiter(',')
+      ->check(CLI::PositiveNumber);
   cmd->add_option("--c", opts->c, "OSPA/GOSPA cut-off c")->capture_default_str()->check(CLI::PositiveNumber);
   cmd->add_option("--p", opts->p, "OSPA/GOSPA order p (>= 1)")
       ->capture_default_str()
@@ -93,12 +100,16 @@ void add_run_command(CLI::App& app) {
     options.threads = opts->threads;
     options.metrics.c = opts->c;
     options.metrics.p = opts->p;
+    options.smc_particles = opts->smc_particles;
     for (const auto& name : opts->filters) {
       const FilterKind kind = parse_filter_kind(name);
       for (const FilterKind seen : options.filters)
         if (seen == kind) throw InvalidArgument("filter '" + name + "' is listed twice in --filters");
       options.filters.push_back(kind);
     }
+    if (!opts->smc_particles.empty() && !options.filters.empty() &&
+        std::find(options.filters.begin(), options.filters.end(), FilterKind::kSmcPhd) == options.filters.end())
+      throw InvalidArgument("--smc-particles needs smc-phd in --filters");
     const Scenario scenario = load_scenario(opts->scenario);
     const std::filesystem::path dir(opts->out);
     std::filesystem::create_directories(dir);

@@ -8,6 +8,7 @@
 #include <cerrno>
 #include <cstdlib>
 #include <map>
+#include <iomanip>
 #include <sstream>
 #include <vector>
 
@@ -64,7 +65,7 @@ std::string estimates_dat(const EstimateHistory& estimates, FilterKind kind) {
 std::string per_scan_dat(const ExperimentResult& result, bool cardinality) {
   std::string text = "# k";
   if (cardinality) text += " true";
-  for (const FilterSummary& f : result.filters) text += ' ' + std::string(filter_name(f.kind));
+  for (const FilterSummary& f : result.filters) text += ' ' + f.name;
   text += cardinality ? "  (mean cardinality over runs)\n" : "  (mean OSPA over runs)\n";
   const std::size_t K = result.filters.empty() ? 0 : result.filters.front().scans.size();
   for (std::size_t i = 0; i < K; ++i) {
@@ -207,7 +208,7 @@ FigureOutcome write_figures(const fs::path& dir, const ExperimentResult& result,
                        " runs\"\nset xlabel \"scan k\"\nset ylabel \"number of targets\"\nset yrange [0:*]\n"
                        "plot 'cardinality.dat' using 1:2 with steps lw 3 lc rgb \"black\" title \"true\"";
     for (std::size_t i = 0; i < result.filters.size(); ++i) {
-      const std::string fname(filter_name(result.filters[i].kind));
+      const std::string& fname = result.filters[i].name;
       const std::string style =
           " with lines lw 2 lc rgb \"" + filter_colour(i) + "\" title \"" + fname + "\"";
       ospa += (i > 0 ? ", " : "") + std::string("'ospa.dat' using 1:") + std::to_string(i + 2) + style;
@@ -219,6 +220,34 @@ FigureOutcome write_figures(const fs::path& dir, const ExperimentResult& result,
         dir / "cardinality.gp",
         gnuplot_script("cardinality", "mean cardinality per scan, true and estimated", card + "\n"));
     names.insert(names.end(), {"estimates", "ospa", "cardinality"});
+
+    // Accuracy against cost: the paper's argument in one picture. Block 0: the Gaussian-mixture
+    // filters (points); block 1: smc-phd at each particle count (a line through the sweep).
+    std::string tradeoff = "# mean OSPA against ms per scan; index 0: GM filters, index 1: smc-phd\n";
+    for (const bool particles : {false, true}) {
+      for (const FilterSummary& f : result.filters)
+        if ((f.kind == FilterKind::kSmcPhd) == particles) {
+          std::ostringstream row;
+          row << std::setprecision(9) << f.ms_per_scan << ' ' << f.mean.ospa << " \"" << f.name << "\"\n";
+          tradeoff += row.str();
+        }
+      tradeoff += "\n\n";
+    }
+    write_file_atomically(dir / "tradeoff.dat", tradeoff);
+    bool any_particles = false;
+    for (const FilterSummary& f : result.filters) any_particles = any_particles || f.kind == FilterKind::kSmcPhd;
+    std::string plot = "set title \"Accuracy against cost over " + std::to_string(result.runs_completed) +
+                       " runs\"\nset xlabel \"ms per scan\"\nset ylabel \"mean OSPA\"\n"
+                       "set logscale x\nset yrange [0:*]\nset offsets graph 0.1, graph 0.1, 0, 0\n"
+                       "plot 'tradeoff.dat' index 0 using 1:2 with points pt 7 ps 1.5 lc rgb \"#1b9e77\" "
+                       "title \"Gaussian-mixture filters\", "
+                       "'' index 0 using 1:2:3 with labels offset 0,1 notitle";
+    if (any_particles)
+      plot += ", '' index 1 using 1:2 with linespoints lw 2 pt 5 lc rgb \"#d95f02\" title \"smc-phd\", "
+              "'' index 1 using 1:2:3 with labels offset 0,-1 notitle";
+    write_file_atomically(dir / "tradeoff.gp",
+                          gnuplot_script("tradeoff", "accuracy (mean OSPA) against time per scan", plot + "\n"));
+    names.push_back("tradeoff");
   }
 
   if (!render) return {false, "rendering was not asked for; the data and scripts are in " + dir.string()};

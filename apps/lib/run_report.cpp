@@ -73,10 +73,6 @@ ordered_json json_metrics(const ScanMetrics& m) {
           {"card_est", m.estimated_cardinality}};
 }
 
-std::string filter_dir(FilterKind kind) {
-  return std::string(filter_name(kind));
-}
-
 }  // namespace
 
 std::string per_scan_csv(const FilterSummary& summary) {
@@ -139,12 +135,13 @@ std::string summary_json(const Scenario& scenario, const ExperimentResult& resul
   ordered_json filters = ordered_json::array();
   for (const FilterSummary& f : result.filters) {
     ordered_json entry;
-    entry["filter"] = filter_name(f.kind);
+    entry["filter"] = f.name;
+    if (f.smc_particles > 0) entry["smc_particles"] = f.smc_particles;
     entry["mean_ospa"] = f.mean.ospa;
     entry["mean_gospa"] = f.mean.gospa;
     entry["mean_cardinality_error"] = f.cardinality_error;
     entry["mean"] = json_metrics(f.mean);
-    entry["per_scan"] = filter_dir(f.kind) + "/per_scan.csv";
+    entry["per_scan"] = f.name + "/per_scan.csv";
     filters.push_back(entry);
   }
   out["filters"] = filters;
@@ -161,7 +158,7 @@ std::string run_info_json(const ExperimentResult& result, const RunContext& cont
   if (!context.figures) out["figures_note"] = context.figures_note;
   ordered_json timing = ordered_json::array();
   for (const FilterSummary& f : result.filters)
-    timing.push_back({{"filter", filter_name(f.kind)}, {"ms_per_scan", f.ms_per_scan}});
+    timing.push_back({{"filter", f.name}, {"ms_per_scan", f.ms_per_scan}});
   out["timing"] = timing;
   return out.dump(2) + "\n";
 }
@@ -186,7 +183,7 @@ std::string summary_markdown(const Scenario& scenario, const ExperimentResult& r
          "|\n";
   out << "|---|---:|---:|---:|---:|---:|---:|\n";
   for (const FilterSummary& f : result.filters)
-    out << "| " << filter_name(f.kind) << " | " << readable(f.mean.ospa) << " | "
+    out << "| " << f.name << " | " << readable(f.mean.ospa) << " | "
         << readable(f.mean.ospa_localisation) << " | " << readable(f.mean.ospa_cardinality) << " | "
         << readable(f.mean.gospa) << " | " << readable(f.cardinality_error) << " | "
         << readable(f.ms_per_scan) << " |\n";
@@ -233,13 +230,13 @@ void write_run_data(const std::filesystem::path& dir, const ExperimentResult& re
   namespace fs = std::filesystem;
   fs::create_directories(dir);
   for (const FilterSummary& f : result.filters) {
-    fs::create_directories(dir / filter_dir(f.kind));
-    write_file_atomically(dir / filter_dir(f.kind) / "per_scan.csv", per_scan_csv(f));
+    fs::create_directories(dir / f.name);
+    write_file_atomically(dir / f.name / "per_scan.csv", per_scan_csv(f));
   }
   write_file_atomically(dir / "fitted_noise.toml", fitted_noise_toml(result.noise_fit, scenario.noise_fit));
   std::string timing = "filter,ms_per_scan\n";
   for (const FilterSummary& f : result.filters) {
-    timing += filter_name(f.kind);
+    timing += f.name;
     timing += ',';
     append_number(timing, f.ms_per_scan);
     timing += '\n';
@@ -250,8 +247,8 @@ void write_run_data(const std::filesystem::path& dir, const ExperimentResult& re
   write_truth_csv(first / "truth.csv", result.first_run.truth);
   write_measurements_csv(first / "meas.csv", result.first_run.measurements);
   for (const FilterSummary& f : result.filters) {
-    fs::create_directories(first / filter_dir(f.kind));
-    write_estimates_csv(first / filter_dir(f.kind) / "est.csv", f.first_run_estimates);
+    fs::create_directories(first / f.name);
+    write_estimates_csv(first / f.name / "est.csv", f.first_run_estimates);
   }
 }
 

@@ -25,15 +25,45 @@ struct RunRecord {
   SimulatedRun simulated;                  // kept for run 0 only
 };
 
-RunRecord run_once(const Scenario& scenario, const TrackingModel& filter_model,
-                   const std::vector<FilterKind>& kinds, const ExperimentOptions& options, std::size_t run) {
+// One filter of the experiment with the model it runs on (a particle sweep gives smc-phd several).
+struct Entry {
+  FilterKind kind;
+  std::string name;
+  std::size_t smc_particles = 0;
+  TrackingModel model;
+};
+
+std::vector<Entry> make_entries(const std::vector<FilterKind>& kinds, const std::vector<std::size_t>& sweep,
+                                const TrackingModel& filter_model) {
+  std::vector<Entry> entries;
+  for (const FilterKind kind : kinds) {
+    if (kind != FilterKind::kSmcPhd) {
+      entries.push_back({kind, std::string(filter_name(kind)), 0, filter_model});
+      continue;
+    }
+    if (sweep.empty()) {
+      entries.push_back({kind, std::string(filter_name(kind)), filter_model.smc.particles_per_target, filter_model});
+      continue;
+    }
+    for (const std::size_t rho : sweep) {
+      if (rho == 0) throw InvalidArgument("smc particle counts must be >= 1");
+      Entry e{kind, std::string(filter_name(kind)) + "-rho" + std::to_string(rho), rho, filter_model};
+      e.model.smc.particles_per_target = rho;
+      entries.push_back(std::move(e));
+    }
+  }
+  return entries;
+}
+
+RunRecord run_once(const Scenario& scenario, const std::vector<Entry>& entries, const ExperimentOptions& options,
+                   std::size_t run) {
   SimulatedRun sim = simulate_run(scenario, options.seed, run);
   RunRecord record;
-  record.metrics.reserve(kinds.size());
-  for (const FilterKind kind : kinds) {
-    TrackingModel model = filter_model;
-    model.smc.seed = derive_seed(filter_model.smc.seed, run);
-    const std::unique_ptr<PhdFilter> filter = make_filter(kind, model);
+  record.metrics.reserve(entries.size());
+  for (const Entry& entry : entries) {
+    TrackingModel model = entry.model;
+    model.smc.seed = derive_seed(entry.model.smc.seed, run);
+    const std::unique_ptr<PhdFilter> filter = make_filter(entry.kind, model);
     EstimateHistory estimates;
     estimates.scans.reserve(sim.measurements.scans.size());
     std::chrono::steady_clock::duration elapsed{};
@@ -62,10 +92,12 @@ double cardinality_error(const ScanMetrics& s) {
 }
 
 // Reduces the completed runs' records (in run order) to one filter's summary.
-FilterSummary summarise(FilterKind kind, std::size_t f, const std::vector<std::optional<RunRecord>>& records,
+FilterSummary summarise(const Entry& entry, std::size_t f, const std::vector<std::optional<RunRecord>>& records,
                         std::size_t n, int K) {
   FilterSummary out;
-  out.kind = kind;
+  out.kind = entry.kind;
+  out.name = entry.name;
+  out.smc_particles = entry.smc_particles;
   const double dn = static_cast<double>(n);
   double total_ms = 0.0;
   for (std::size_t r = 0; r < n; ++r) total_ms += records[r]->step_ms[f];
@@ -130,8 +162,9 @@ ExperimentResult run_experiment(const Scenario& scenario, const ExperimentOption
   result.noise_fit = fit_scenario_noise(scenario);
   TrackingModel filter_model = scenario.model;
   filter_model.measurement.noise = result.noise_fit.mixture;
+  const std::vector<Entry> entries = make_entries(kinds, options.smc_particles, filter_model);
   // Build every filter once before starting, so a filter that cannot be built fails fast and clearly.
-  for (const FilterKind kind : kinds) (void)make_filter(kind, filter_model);
+  for (const Entry& entry : entries) (void)make_filter(entry.kind, entry.model);
 
   std::size_t threads = options.threads;
   if (threads == 0) threads = std::max<std::size_t>(1, std::thread::hardware_concurrency());
@@ -155,7 +188,7 @@ ExperimentResult run_experiment(const Scenario& scenario, const ExperimentOption
         run = next++;
       }
       try {
-        RunRecord record = run_once(scenario, filter_model, kinds, options, run);
+        RunRecord record = run_once(scenario, entries, options, run);
         const std::lock_guard lock(mutex);
         records[run] = std::move(record);
         ++done;
@@ -178,12 +211,18 @@ ExperimentResult run_experiment(const Scenario& scenario, const ExperimentOption
   result.runs_completed = next;
   result.cancelled = next < options.runs;
   if (result.runs_completed == 0) {
-    for (const FilterKind kind : kinds) result.filters.push_back(FilterSummary{kind, {}, {}, 0.0, 0.0, {}});
+    for (const Entry& entry : entries) {
+      FilterSummary empty;
+      empty.kind = entry.kind;
+      empty.name = entry.name;
+      empty.smc_particles = entry.smc_particles;
+      result.filters.push_back(std::move(empty));
+    }
     return result;
   }
   result.first_run = std::move(records[0]->simulated);
-  for (std::size_t f = 0; f < kinds.size(); ++f)
-    result.filters.push_back(summarise(kinds[f], f, records, result.runs_completed, scenario.scans));
+  for (std::size_t f = 0; f < entries.size(); ++f)
+    result.filters.push_back(summarise(entries[f], f, records, result.runs_completed, scenario.scans));
   return result;
 }
 

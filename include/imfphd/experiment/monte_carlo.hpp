@@ -6,6 +6,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <string>
 #include <vector>
 
 #include "imfphd/filters/estimate.hpp"
@@ -21,6 +22,9 @@ struct ExperimentOptions {
   std::size_t runs = 200;
   std::uint64_t seed = 1;           // master seed of the simulation
   std::vector<FilterKind> filters;  // empty means all_filter_kinds()
+  // Particle sweep: when non-empty, smc-phd runs once per value of particles per expected target
+  // (rho), each as its own entry named smc-phd-rho<N>.
+  std::vector<std::size_t> smc_particles;
   std::size_t threads = 1;          // worker threads; 0 means std::thread::hardware_concurrency()
   MetricParameters metrics;
   // Called after each completed run with the number of runs completed so far. Calls come from
@@ -42,6 +46,8 @@ struct ScanSummary {
 
 struct FilterSummary {
   FilterKind kind = FilterKind::kImfGmPhd;
+  std::string name;                // filter_name(kind), or smc-phd-rho<N> in a particle sweep
+  std::size_t smc_particles = 0;   // rho of an smc-phd entry, 0 for the Gaussian-mixture filters
   std::vector<ScanSummary> scans;  // k = 1..K
   ScanMetrics mean;                // every metric averaged over all scans and runs (k = 0)
   double cardinality_error = 0.0;  // mean |estimated - true| over all scans and runs
