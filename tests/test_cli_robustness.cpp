@@ -150,8 +150,8 @@ TEST(CliRobustness, GigabyteLineIsRejectedAfterTheLineLimit) {
   EXPECT_FALSE(fs::exists(out));
 }
 
-// KNOWN BUG (reported to the lead; src/io/csv.cpp): a directory given as --meas fails with
-// "basic_filebuf::underflow error reading the file: Is a directory", not naming the file.
+// Regression: a directory given as --meas once failed with libstdc++'s "basic_filebuf::underflow
+// error reading the file: Is a directory", which did not name the file.
 TEST(CliRobustness, UnreadableInputsAreNamed) {
   const auto dir = scratch_dir("robust-unreadable");
   const auto scenario = oracle_scenario(dir);

@@ -138,9 +138,8 @@ TEST(FileRobustness, DirectoryOrFailingStreamIsARuntimeErrorNotAParseError) {
     ADD_FAILURE() << "a directory is not a malformed file: " << e.what();
   } catch (const std::runtime_error& e) {
     runtime = true;
-    // KNOWN BUG (reported to the lead; src/io/csv.cpp): libstdc++ throws std::ios_base::failure
-    // "basic_filebuf::underflow error reading the file: Is a directory" out of the reader, a
-    // message that does not say which file. Fails until the reader names its source.
+    // Regression: libstdc++'s std::ios_base::failure ("basic_filebuf::underflow error reading the
+    // file: Is a directory") once escaped the reader without saying which file.
     EXPECT_NE(std::string(e.what()).find(dir.string()), std::string::npos)
         << "BUG: read error without the file name: " << e.what();
   }

@@ -197,11 +197,10 @@ TEST_P(NumericalExtremes, MeasurementsFarOutsideTheModelAreHarmless) {
   }
 }
 
-// KNOWN BUG (reported to the lead; include/imfphd/spatial/grid_index.hpp, GridIndex::build): when
-// one scan holds DBL_MAX and -DBL_MAX (both finite, both accepted by the CSV reader) the extent
-// hi - lo overflows to infinity, ey / cell is inf / inf = NaN, its cast to size_t is undefined, and
-// the cell-doubling loop never ends: update() hangs. The scan runs in a child process with a 10 s
-// alarm so the bug fails this test instead of hanging the suite.
+// Regression: when one scan holds DBL_MAX and -DBL_MAX (both finite, both accepted by the CSV
+// reader) the grid index's extent hi - lo overflowed to infinity, inf / inf = NaN was cast to
+// size_t and the cell-doubling loop never ended: update() hung. The scan runs in a child process
+// with a 10 s alarm so a relapse fails this test instead of hanging the suite.
 // Runs in the death-test child: exit 0 when the scan completes with a finite mass.
 [[noreturn]] void step_on_a_scan_spanning_more_than_dbl_max(FilterKind kind) {
   ::alarm(10);

@@ -480,5 +480,21 @@ TEST(ScenarioToml, RegionsAndTransitionsAreChecked) {
   expect_error_at(kBase + "[reduction]\nmerge_threshold = -4\n", "-4", 0, {"reduction.merge_threshold"});
 }
 
+// Regression (found by fuzz_scenario_toml): toml++ 3.3 reaches an unreachable branch on some
+// non-ASCII characters where whitespace may stand; the reader rejects them first, with position,
+// and still accepts non-ASCII text inside strings and comments.
+TEST(ScenarioToml, NonAsciiOutsideStringsIsAPositionedError) {
+  try {
+    (void)parse_scenario_toml("name = \xc5\x84\n", "x.toml");
+    FAIL() << "accepted";
+  } catch (const ParseError& e) {
+    EXPECT_EQ(e.where().line, 1u);
+    EXPECT_EQ(e.where().column, 8u);
+  }
+  std::string text = scenario_to_toml(paper_scenario());
+  text.replace(text.find("name = \"paper\""), 14, "name = \"p\xc3\xa4per\" # \xc3\xa9t\xc3\xa9");
+  EXPECT_EQ(parse_scenario_toml(text, "ok.toml").name, "p\xc3\xa4per");
+}
+
 }  // namespace
 }  // namespace imfphd

@@ -6,6 +6,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <stdexcept>
 #include <system_error>
 #include <utility>
@@ -63,7 +64,12 @@ bool CsvReader::read_line(std::string& line) {
   constexpr auto kEof = std::char_traits<char>::eof();
   bool any = false;
   for (;;) {
-    const auto c = buffer.sbumpc();
+    std::char_traits<char>::int_type c = kEof;
+    try {
+      c = buffer.sbumpc();
+    } catch (const std::exception& e) {
+      throw std::runtime_error(source_ + ": read error (" + e.what() + ")");
+    }
     if (c == kEof) {
       in_.setstate(std::ios::eofbit);
       break;
@@ -218,6 +224,8 @@ int ScanIndexChecker::check(const CsvReader& reader, const CsvRow& row, std::siz
 }
 
 std::ifstream open_csv_file(const std::filesystem::path& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) throw std::runtime_error("cannot read " + path.string() + ": it is a directory");
   std::ifstream in(path, std::ios::binary);
   if (!in) {
     const int error = errno;

@@ -596,8 +596,56 @@ std::string format_seed(std::uint64_t seed) {
 
 }  // namespace
 
+namespace {
+// toml++ 3.3 reaches an unreachable branch (undefined behaviour) on some non-ASCII characters
+// where whitespace may stand, so every non-ASCII byte outside strings and comments is rejected
+// here first, with its position; TOML allows non-ASCII only there anyway.
+void reject_non_ascii_outside_strings(std::string_view text, const std::string& source_name) {
+  std::size_t i = text.substr(0, 3) == "\xEF\xBB\xBF" ? 3 : 0;
+  std::size_t line = 1, line_start = i;
+  const auto fail = [&](std::size_t at) {
+    throw ParseError(SourceLocation{source_name, line, at - line_start + 1},
+                     "non-ASCII character outside a string or comment");
+  };
+  const auto skip_string = [&](std::string_view quote, bool escapes) {
+    i += quote.size();
+    while (i < text.size() && text.substr(i, quote.size()) != quote) {
+      if (text[i] == '\n') {
+        if (quote.size() == 1) return;  // an unterminated one-line string: toml++ reports it
+        ++line;
+        line_start = i + 1;
+      }
+      i += escapes && text[i] == '\\' ? 2 : 1;
+    }
+    i += quote.size();
+  };
+  while (i < text.size()) {
+    const char c = text[i];
+    if (c == '#') {
+      while (i < text.size() && text[i] != '\n') ++i;
+    } else if (text.substr(i, 3) == "\"\"\"") {
+      skip_string("\"\"\"", true);
+    } else if (text.substr(i, 3) == "'''") {
+      skip_string("'''", false);
+    } else if (c == '"') {
+      skip_string("\"", true);
+    } else if (c == '\'') {
+      skip_string("'", false);
+    } else if (c == '\n') {
+      ++line;
+      line_start = ++i;
+    } else if (static_cast<unsigned char>(c) >= 0x80) {
+      fail(i);
+    } else {
+      ++i;
+    }
+  }
+}
+}  // namespace
+
 Scenario parse_scenario_toml(std::string_view text, const std::string& source_name) {
   const Reader reader(source_name);
+  reject_non_ascii_outside_strings(text, source_name);
   toml::table document;
   try {
     document = toml::parse(text, std::string_view(source_name));

@@ -34,13 +34,16 @@ class GridIndex {
     double cell = two_d_ ? std::sqrt(ex * ey / count) : ex / count;
     cell = std::max({cell, std::max(ex, ey) / count, 1e-300});
     cells_[0] = cells_[1] = 1;
-    for (;;) {
+    // Points spread wider than a double can measure (say -DBL_MAX and DBL_MAX) get one cell:
+    // still exact, since the caller tests every candidate.
+    const bool finite = std::isfinite(ex) && std::isfinite(ey) && std::isfinite(cell);
+    for (; finite;) {
       cells_[0] = static_cast<std::size_t>(ex / cell) + 1;
       cells_[1] = two_d_ ? static_cast<std::size_t>(ey / cell) + 1 : 1;
       if (cells_[0] * cells_[1] <= 4 * n + 16) break;
       cell *= 2.0;
     }
-    inv_cell_ = 1.0 / cell;
+    inv_cell_ = finite ? 1.0 / cell : 0.0;
     start_.assign(cells_[0] * cells_[1] + 1, 0);
     cell_of_.resize(n);
     for (std::size_t i = 0; i < n; ++i) {
