@@ -19,7 +19,6 @@ include(CMakePackageConfigHelpers)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
-find_package(TBB QUIET)
 # toml++ is used header-only (its Debian package also ships a shared library we do not link),
 # so it is a build dependency only, not one of the installed package's.
 find_path(TOMLPP_INCLUDE_DIR toml++/toml.h REQUIRED)
@@ -43,10 +42,6 @@ target_include_directories(imfphd PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURC
 target_link_libraries(imfphd PUBLIC Eigen3::Eigen Threads::Threads
                       PRIVATE $<BUILD_INTERFACE:imfphd_warnings>)
 target_include_directories(imfphd SYSTEM PRIVATE ${TOMLPP_INCLUDE_DIR})
-if(TBB_FOUND)
-  target_link_libraries(imfphd PRIVATE TBB::tbb)
-  target_compile_definitions(imfphd PRIVATE IMFPHD_HAVE_TBB=1)
-endif()
 set_target_properties(imfphd PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME imfphd)
 
 if(IMFPHD_BUILD_APPS)
