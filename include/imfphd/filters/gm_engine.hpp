@@ -240,15 +240,21 @@ class GmPhdEngine {
     return out;
   }
 
+  // log(p_D w_j) of every predicted component: the detection terms' common factor.
+  std::vector<double> detection_log_weights() const {
+    const double log_pD = std::log(model_.p_D);
+    std::vector<double> log_w(components_.size());
+    for (std::size_t j = 0; j < components_.size(); ++j) log_w[j] = log_pD + std::log(components_[j].w);
+    return log_w;
+  }
+
   // Section 4 (and section 2 when L = 1).
   void update_mixture(const MeasurementColumns<NZ>& Z, const std::vector<UpdateTerms<NX, NZ>>& terms,
                       const GatedPairs& pairs) {
     const std::size_t L = model_.noise.size();
     const std::size_t J = components_.size();
     const auto M = static_cast<std::size_t>(Z.cols());
-    const double log_pD = std::log(model_.p_D);
-    std::vector<double> log_w(J);
-    for (std::size_t j = 0; j < J; ++j) log_w[j] = log_pD + std::log(components_[j].w);
+    const std::vector<double> log_w = detection_log_weights();
     const std::vector<double> log_denominator =
         log_normalisers(M, 1, pairs, [&](std::size_t j, std::size_t p, LogSumAccumulator* acc) {
           for (std::size_t u = 0; u < L; ++u) acc[0].add(log_w[j] + log_delta_[u] + pairs.log_q_of(p)[u]);
@@ -295,9 +301,7 @@ class GmPhdEngine {
     const std::size_t L = model_.noise.size();
     const std::size_t J = components_.size();
     const auto M = static_cast<std::size_t>(Z.cols());
-    const double log_pD = std::log(model_.p_D);
-    std::vector<double> log_w(J);
-    for (std::size_t j = 0; j < J; ++j) log_w[j] = log_pD + std::log(components_[j].w);
+    const std::vector<double> log_w = detection_log_weights();
     // Per-model normalisers kappa + p_D sum_t w_t q^u_t(z), indexed [z * L + u].
     const std::vector<double> log_denominator =
         log_normalisers(M, L, pairs, [&](std::size_t j, std::size_t p, LogSumAccumulator* acc) {
