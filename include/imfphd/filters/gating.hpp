@@ -54,10 +54,11 @@ void score_pair(const std::vector<UpdateTerms<NX, NZ>>& terms, std::size_t j, st
 
 // Every component against every measurement: the exact reference for the indexed gate.
 template <int NX, int NZ>
-GatedPairs gate_brute_force(const std::vector<UpdateTerms<NX, NZ>>& terms, std::size_t L,
-                            const MeasurementColumns<NZ>& Z, double threshold) {
-  GatedPairs out;
+void gate_brute_force(const std::vector<UpdateTerms<NX, NZ>>& terms, std::size_t L, const MeasurementColumns<NZ>& Z,
+                      double threshold, GatedPairs& out) {
   out.models = L;
+  out.z.clear();
+  out.log_q.clear();
   const std::size_t J = L == 0 ? 0 : terms.size() / L;
   out.offsets.assign(J + 1, 0);
   for (std::size_t j = 0; j < J; ++j) {
@@ -67,21 +68,34 @@ GatedPairs gate_brute_force(const std::vector<UpdateTerms<NX, NZ>>& terms, std::
     }
     out.offsets[j + 1] = out.z.size();
   }
+}
+
+template <int NX, int NZ>
+GatedPairs gate_brute_force(const std::vector<UpdateTerms<NX, NZ>>& terms, std::size_t L,
+                            const MeasurementColumns<NZ>& Z, double threshold) {
+  GatedPairs out;
+  gate_brute_force<NX, NZ>(terms, L, Z, threshold, out);
   return out;
 }
 
+// What indexed gating keeps between scans so that it does not allocate once grown.
+struct GatingWorkspace {
+  GridIndex grid;
+  std::vector<double> x, y;
+  std::vector<GatedPairs> parts;
+};
+
 // The scan's measurements in a grid over their first one or two coordinates.
 template <int NZ>
-GridIndex index_measurements(const MeasurementColumns<NZ>& Z) {
+void index_measurements(const MeasurementColumns<NZ>& Z, GatingWorkspace& ws) {
   const auto M = static_cast<std::size_t>(Z.cols());
-  std::vector<double> x(M), y(M);
+  ws.x.resize(M);
+  ws.y.resize(M);
   for (std::size_t i = 0; i < M; ++i) {
-    x[i] = Z(0, static_cast<Eigen::Index>(i));
-    if (Z.rows() > 1) y[i] = Z(1, static_cast<Eigen::Index>(i));
+    ws.x[i] = Z(0, static_cast<Eigen::Index>(i));
+    if (Z.rows() > 1) ws.y[i] = Z(1, static_cast<Eigen::Index>(i));
   }
-  GridIndex grid;
-  grid.build(x.data(), Z.rows() > 1 ? y.data() : nullptr, M);
-  return grid;
+  ws.grid.build(ws.x.data(), Z.rows() > 1 ? ws.y.data() : nullptr, M);
 }
 
 // Components first..last-1 against the measurements in their gates' bounding boxes. The ellipse
@@ -94,8 +108,10 @@ void gate_range_indexed(const std::vector<UpdateTerms<NX, NZ>>& terms, std::size
                         const MeasurementColumns<NZ>& Z, double threshold, const GridIndex& grid,
                         std::size_t first, std::size_t last, GatedPairs& out) {
   out.models = L;
+  out.z.clear();
+  out.log_q.clear();
   out.offsets.assign(last - first + 1, 0);
-  std::vector<std::uint32_t> candidates;
+  thread_local std::vector<std::uint32_t> candidates;
   const bool two_d = Z.rows() > 1;
   for (std::size_t j = first; j < last; ++j) {
     double lo[2] = {std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
@@ -124,33 +140,36 @@ void gate_range_indexed(const std::vector<UpdateTerms<NX, NZ>>& terms, std::size
 // Indexed gating over all components, in `threads` chunks whose pair lists are joined in order:
 // the result equals gate_brute_force's for any thread count. Without a finite gate every pair counts.
 template <int NX, int NZ>
-GatedPairs gate_indexed(const std::vector<UpdateTerms<NX, NZ>>& terms, std::size_t L,
-                        const MeasurementColumns<NZ>& Z, double threshold, std::size_t threads = 1) {
-  if (!std::isfinite(threshold) || Z.rows() == 0) return gate_brute_force<NX, NZ>(terms, L, Z, threshold);
+void gate_indexed(const std::vector<UpdateTerms<NX, NZ>>& terms, std::size_t L, const MeasurementColumns<NZ>& Z,
+                  double threshold, std::size_t threads, GatedPairs& out, GatingWorkspace& ws) {
+  if (!std::isfinite(threshold) || Z.rows() == 0) return gate_brute_force<NX, NZ>(terms, L, Z, threshold, out);
   const std::size_t J = L == 0 ? 0 : terms.size() / L;
-  const GridIndex grid = index_measurements<NZ>(Z);
+  index_measurements<NZ>(Z, ws);
   const std::size_t chunks = chunk_count(J, threads);
-  std::vector<GatedPairs> parts(chunks);
+  if (chunks == 1) return gate_range_indexed<NX, NZ>(terms, L, Z, threshold, ws.grid, 0, J, out);
+  ws.parts.resize(chunks);
   parallel_chunks(J, chunks, [&](std::size_t c, std::size_t first, std::size_t last) {
-    parts[c].z.reserve((last - first) * 4);
-    parts[c].log_q.reserve((last - first) * 4 * L);
-    gate_range_indexed<NX, NZ>(terms, L, Z, threshold, grid, first, last, parts[c]);
+    gate_range_indexed<NX, NZ>(terms, L, Z, threshold, ws.grid, first, last, ws.parts[c]);
   });
-  if (chunks == 1) return std::move(parts[0]);
-  GatedPairs out;
   out.models = L;
-  std::size_t total = 0;
-  for (const auto& p : parts) total += p.z.size();
-  out.z.reserve(total);
-  out.log_q.reserve(total * L);
-  out.offsets.reserve(J + 1);
+  out.z.clear();
+  out.log_q.clear();
+  out.offsets.clear();
   out.offsets.push_back(0);
-  for (const auto& p : parts) {
+  for (const auto& p : ws.parts) {
     const std::size_t base = out.z.size();
     for (std::size_t k = 1; k < p.offsets.size(); ++k) out.offsets.push_back(base + p.offsets[k]);
     out.z.insert(out.z.end(), p.z.begin(), p.z.end());
     out.log_q.insert(out.log_q.end(), p.log_q.begin(), p.log_q.end());
   }
+}
+
+template <int NX, int NZ>
+GatedPairs gate_indexed(const std::vector<UpdateTerms<NX, NZ>>& terms, std::size_t L,
+                        const MeasurementColumns<NZ>& Z, double threshold, std::size_t threads = 1) {
+  GatedPairs out;
+  GatingWorkspace ws;
+  gate_indexed<NX, NZ>(terms, L, Z, threshold, threads, out, ws);
   return out;
 }
 

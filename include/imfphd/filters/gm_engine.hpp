@@ -67,69 +67,99 @@ class GmPhdEngine {
 
   // Survival, spawning and birth (section 2 "Predict"; section 3 steps 1-3 for IMF).
   void predict() {
-    std::vector<Component> predicted;
-    predicted.reserve(components_.size() * (1 + model_.spawns.size()) + model_.births.size());
-    for (auto& c : components_) {
+    const auto survive = [&](Component& c) {
       if (tracks_models()) interact(c);
-      for (const auto& s : model_.spawns) predicted.push_back(spawn(c, s));
       c.w *= model_.p_S;
       kalman_predict<NX>(c.m, c.P, model_.F, model_.Q);
       for (auto& mu : c.models) kalman_predict<NX>(mu.m, mu.P, model_.F, model_.Q);
-      predicted.push_back(std::move(c));
+    };
+    if (model_.spawns.empty()) {
+      // In place, in parallel: each component's prediction depends on it alone.
+      const std::size_t J = components_.size();
+      parallel_chunks(J, chunk_count(J, model_.threads, 256), [&](std::size_t, std::size_t first, std::size_t last) {
+        for (std::size_t j = first; j < last; ++j) survive(components_[j]);
+      });
+    } else {
+      next_.clear();
+      next_.reserve(components_.size() * (1 + model_.spawns.size()) + model_.births.size());
+      for (auto& c : components_) {
+        if (tracks_models()) interact(c);
+        for (const auto& s : model_.spawns) next_.push_back(spawn(c, s));
+        c.w *= model_.p_S;
+        kalman_predict<NX>(c.m, c.P, model_.F, model_.Q);
+        for (auto& mu : c.models) kalman_predict<NX>(mu.m, mu.P, model_.F, model_.Q);
+        next_.push_back(std::move(c));
+      }
+      components_.swap(next_);
     }
     for (const auto& b : model_.births) {
       Component c = b;
       c.label = next_label_++;
       if (tracks_models()) interact(c);
-      predicted.push_back(std::move(c));
+      components_.push_back(std::move(c));
     }
-    components_ = std::move(predicted);
   }
 
-  // The scan's update: missed-detection terms followed by the gated detection terms. Terms, gating
-  // and the updated components are computed per component in chunks (threads); each chunk writes
-  // its own slot and the slots are joined in order, so the result does not depend on the threads.
+  // The scan's update: for each predicted component its missed-detection term followed by its
+  // gated detection terms. Terms below the prune threshold T are not built at all: prune, the
+  // first step of reduce(), would drop them, and nothing before it reads them. Terms, gating and
+  // the updated components are computed per component in chunks (threads); each chunk writes its
+  // own slot and the slots are joined in order, so the result does not depend on the threads.
   void update(const MeasurementColumns<NZ>& Z) {
     const std::size_t L = model_.noise.size();
     const std::size_t J = components_.size();
-    std::vector<UpdateTerms<NX, NZ>> terms(J * L);
-    const auto moments = [&](std::size_t j, std::size_t u) -> std::pair<const StateVector<NX>&, const StateCovariance<NX>&> {
-      const auto& c = components_[j];
-      if (c.models.empty()) return {c.m, c.P};
-      return {c.models[u].m, c.models[u].P};
-    };
-    parallel_chunks(J, chunk_count(J, model_.threads), [&](std::size_t, std::size_t first, std::size_t last) {
+    terms_.resize(J * L);
+    parallel_chunks(J, chunk_count(J, model_.threads, 256), [&](std::size_t, std::size_t first, std::size_t last) {
       for (std::size_t j = first; j < last; ++j)
         for (std::size_t u = 0; u < L; ++u) {
           const auto& n = model_.noise[u];
           const auto [m, P] = moments(j, u);
-          terms[j * L + u] = kalman_innovation_terms<NX, NZ>(m, P, model_.H, n.mu, n.R);
+          kalman_innovation_terms<NX, NZ>(terms_[j * L + u], m, P, model_.H, n.mu, n.R);
         }
     });
-    const GatedPairs pairs = model_.brute_force
-                                 ? gate_brute_force<NX, NZ>(terms, L, Z, model_.gate_threshold)
-                                 : gate_indexed<NX, NZ>(terms, L, Z, model_.gate_threshold, model_.threads);
-    // Gains and posterior covariances only where a measurement gated.
-    parallel_chunks(J, chunk_count(J, model_.threads), [&](std::size_t, std::size_t first, std::size_t last) {
-      for (std::size_t j = first; j < last; ++j) {
-        if (pairs.offsets[j] == pairs.offsets[j + 1]) continue;
-        for (std::size_t u = 0; u < L; ++u) {
-          const auto [m, P] = moments(j, u);
-          kalman_gain_terms<NX, NZ>(terms[j * L + u], P, model_.H, model_.noise[u].R);
-        }
-      }
-    });
-    if (rule_ == GmUpdateRule::kImf)
-      update_imf(Z, terms, pairs);
+    if (model_.brute_force)
+      gate_brute_force<NX, NZ>(terms_, L, Z, model_.gate_threshold, pairs_);
     else
-      update_mixture(Z, terms, pairs);
+      gate_indexed<NX, NZ>(terms_, L, Z, model_.gate_threshold, model_.threads, pairs_, gating_);
+
+    detection_log_weights();
+    const auto M = static_cast<std::size_t>(Z.cols());
+    if (rule_ == GmUpdateRule::kImf) {
+      // Per-model normalisers kappa + p_D sum_t w_t q^u_t(z), indexed [z * L + u].
+      log_normalisers(M, L, [&](std::size_t j, std::size_t p, LogSumAccumulator* acc) {
+        for (std::size_t u = 0; u < L; ++u) acc[u].add(log_w_[j] + pairs_.log_q_of(p)[u]);
+      });
+    } else {
+      log_normalisers(M, 1, [&](std::size_t j, std::size_t p, LogSumAccumulator* acc) {
+        for (std::size_t u = 0; u < L; ++u) acc[0].add(log_w_[j] + log_delta_[u] + pairs_.log_q_of(p)[u]);
+      });
+    }
+
+    const std::size_t chunks = chunk_count(J, model_.threads);
+    if (chunks == 1) {
+      next_.clear();
+      emit_updated(Z, 0, J, scratch_, next_);
+    } else {
+      parts_.resize(chunks);
+      chunk_scratch_.resize(chunks);
+      parallel_chunks(J, chunks, [&](std::size_t part, std::size_t first, std::size_t last) {
+        parts_[part].clear();
+        emit_updated(Z, first, last, chunk_scratch_[part], parts_[part]);
+      });
+      std::size_t total = 0;
+      for (const auto& part : parts_) total += part.size();
+      next_.clear();
+      next_.reserve(total);
+      for (auto& part : parts_) std::move(part.begin(), part.end(), std::back_inserter(next_));
+    }
+    components_.swap(next_);
   }
 
   void reduce() {
     if (model_.brute_force)
-      reduce_brute_force(components_, model_.reduction);
+      reducer_.reduce(components_, model_.reduction, -1, -1);
     else
-      reduce_bucketed(components_, model_.reduction, model_.merge_axes[0], model_.merge_axes[1]);
+      reducer_.reduce(components_, model_.reduction, model_.merge_axes[0], model_.merge_axes[1]);
   }
 
   // Every component with w above the threshold gives round(w) copies of its mean (Vo & Ma).
@@ -206,165 +236,206 @@ class GmPhdEngine {
     return c.models.empty() ? log_delta_[u] : std::log(c.models[u].theta);
   }
 
-  // Per-measurement normalisers kappa + p_D sum w q, accumulated for every measurement in the
-  // order (component, model) as the serial loop over the pairs would: each measurement's pairs are
-  // gathered in component order (a counting sort), and the measurements run in parallel.
+  // The moments component j is updated with under model u.
+  std::pair<const StateVector<NX>&, const StateCovariance<NX>&> moments(std::size_t j, std::size_t u) const {
+    const auto& c = components_[j];
+    if (c.models.empty()) return {c.m, c.P};
+    return {c.models[u].m, c.models[u].P};
+  }
+
+  // Per-measurement normalisers kappa + p_D sum w q into log_denominator_[z * slots + s],
+  // accumulated for every measurement in the order (component, model) as the serial loop over
+  // the pairs would: each measurement's pairs are gathered in component order (a counting sort),
+  // and the measurements run in parallel.
   template <class LogTerm>
-  std::vector<double> log_normalisers(std::size_t M, std::size_t slots, const GatedPairs& pairs,
-                                      LogTerm&& log_term) const {
+  void log_normalisers(std::size_t M, std::size_t slots, LogTerm&& log_term) {
     const std::size_t J = components_.size();
-    const std::size_t P = pairs.pair_count();
-    std::vector<std::size_t> start(M + 1, 0);
-    for (std::size_t p = 0; p < P; ++p) ++start[pairs.z[p] + 1];
-    for (std::size_t i = 0; i < M; ++i) start[i + 1] += start[i];
-    std::vector<std::uint32_t> owner(P), pair_of(P);
-    std::vector<std::size_t> fill(start.begin(), start.end() - 1);
+    const std::size_t P = pairs_.pair_count();
+    by_z_start_.assign(M + 1, 0);
+    for (std::size_t p = 0; p < P; ++p) ++by_z_start_[pairs_.z[p] + 1];
+    for (std::size_t i = 0; i < M; ++i) by_z_start_[i + 1] += by_z_start_[i];
+    by_z_owner_.resize(P);
+    by_z_pair_.resize(P);
+    by_z_fill_.assign(by_z_start_.begin(), by_z_start_.end() - 1);
     for (std::size_t j = 0; j < J; ++j)
-      for (std::size_t p = pairs.offsets[j]; p < pairs.offsets[j + 1]; ++p) {
-        const std::size_t k = fill[pairs.z[p]]++;
-        owner[k] = static_cast<std::uint32_t>(j);
-        pair_of[k] = static_cast<std::uint32_t>(p);
+      for (std::size_t p = pairs_.offsets[j]; p < pairs_.offsets[j + 1]; ++p) {
+        const std::size_t k = by_z_fill_[pairs_.z[p]]++;
+        by_z_owner_[k] = static_cast<std::uint32_t>(j);
+        by_z_pair_[k] = static_cast<std::uint32_t>(p);
       }
     const double log_kappa = std::log(model_.kappa);
-    std::vector<double> out(M * slots);
-    parallel_chunks(M, chunk_count(M, model_.threads, 256),
-                    [&](std::size_t, std::size_t first, std::size_t last) {
-                      std::vector<LogSumAccumulator> acc(slots, LogSumAccumulator(log_kappa));
-                      for (std::size_t i = first; i < last; ++i) {
-                        std::fill(acc.begin(), acc.end(), LogSumAccumulator(log_kappa));
-                        for (std::size_t k = start[i]; k < start[i + 1]; ++k)
-                          log_term(owner[k], pair_of[k], acc.data());
-                        for (std::size_t s2 = 0; s2 < slots; ++s2) out[i * slots + s2] = acc[s2].value();
-                      }
-                    });
-    return out;
+    log_denominator_.resize(M * slots);
+    parallel_chunks(M, chunk_count(M, model_.threads, 256), [&](std::size_t, std::size_t first, std::size_t last) {
+      std::vector<LogSumAccumulator> acc(slots, LogSumAccumulator(log_kappa));
+      for (std::size_t i = first; i < last; ++i) {
+        std::fill(acc.begin(), acc.end(), LogSumAccumulator(log_kappa));
+        for (std::size_t k = by_z_start_[i]; k < by_z_start_[i + 1]; ++k)
+          log_term(by_z_owner_[k], by_z_pair_[k], acc.data());
+        for (std::size_t s2 = 0; s2 < slots; ++s2) log_denominator_[i * slots + s2] = acc[s2].value();
+      }
+    });
   }
 
   // log(p_D w_j) of every predicted component: the detection terms' common factor.
-  std::vector<double> detection_log_weights() const {
+  void detection_log_weights() {
     const double log_pD = std::log(model_.p_D);
-    std::vector<double> log_w(components_.size());
-    for (std::size_t j = 0; j < components_.size(); ++j) log_w[j] = log_pD + std::log(components_[j].w);
-    return log_w;
+    log_w_.resize(components_.size());
+    for (std::size_t j = 0; j < components_.size(); ++j) log_w_[j] = log_pD + std::log(components_[j].w);
   }
 
-  // Section 4 (and section 2 when L = 1).
-  void update_mixture(const MeasurementColumns<NZ>& Z, const std::vector<UpdateTerms<NX, NZ>>& terms,
-                      const GatedPairs& pairs) {
-    const std::size_t L = model_.noise.size();
-    const std::size_t J = components_.size();
-    const auto M = static_cast<std::size_t>(Z.cols());
-    const std::vector<double> log_w = detection_log_weights();
-    const std::vector<double> log_denominator =
-        log_normalisers(M, 1, pairs, [&](std::size_t j, std::size_t p, LogSumAccumulator* acc) {
-          for (std::size_t u = 0; u < L; ++u) acc[0].add(log_w[j] + log_delta_[u] + pairs.log_q_of(p)[u]);
-        });
+  // Per-chunk buffers of the emit step.
+  struct EmitScratch {
+    std::vector<double> weight;      // per output term: its weight
+    std::vector<double> theta;       // IMF: per pair and model, the posterior model probability
+    std::vector<double> log_prior;   // IMF: per model, log c_u of the component at hand
+    std::vector<UpdateTerms<NX, NZ>> gains;  // per model: the full update terms of the component
+    std::vector<StateVector<NX>> m_u;
+  };
 
-    const std::size_t chunks = chunk_count(J, model_.threads);
-    std::vector<std::vector<Component>> parts(chunks);
-    parallel_chunks(J, chunks, [&](std::size_t part, std::size_t first, std::size_t last) {
-      auto& out_part = parts[part];
-      out_part.reserve((pairs.offsets[last] - pairs.offsets[first]) * L);
-      for (std::size_t j = first; j < last; ++j) {
-        const Component& c = components_[j];
-        for (std::size_t p = pairs.offsets[j]; p < pairs.offsets[j + 1]; ++p) {
-          const MeasurementVector<NZ> z = Z.col(pairs.z[p]);
-          for (std::size_t u = 0; u < L; ++u) {
-            const auto& t = terms[j * L + u];
-            if (!t.valid) continue;
-            Component out;
-            out.w = std::exp(log_w[j] + log_delta_[u] + pairs.log_q_of(p)[u] - log_denominator[pairs.z[p]]);
-            out.m = c.m + t.K * (z - t.eta);
-            out.P = t.P_post;
-            out.label = c.label;
-            out_part.push_back(std::move(out));
-          }
+  // The updated components of predicted components first..last-1, in order, appended to out.
+  void emit_updated(const MeasurementColumns<NZ>& Z, std::size_t first, std::size_t last, EmitScratch& s,
+                    std::vector<Component>& out) const {
+    const std::size_t L = model_.noise.size();
+    const double T = model_.reduction.prune_threshold;
+    s.gains.resize(L);
+    s.m_u.resize(L);
+    s.log_prior.resize(L);
+    for (std::size_t j = first; j < last; ++j) {
+      const Component& c = components_[j];
+      if (c.w * (1.0 - model_.p_D) >= T) {
+        if (rule_ == GmUpdateRule::kImf)
+          out.push_back(missed_detection(c));
+        else {
+          out.push_back(c);
+          out.back().w *= 1.0 - model_.p_D;
         }
       }
-    });
-    std::size_t total = J;
-    for (const auto& part : parts) total += part.size();
-    std::vector<Component> updated;
-    updated.reserve(total);
-    for (const auto& c : components_) {
-      Component missed = c;
-      missed.w *= 1.0 - model_.p_D;
-      updated.push_back(std::move(missed));
+      const std::size_t p0 = pairs_.offsets[j], p1 = pairs_.offsets[j + 1];
+      if (p0 == p1) continue;
+      // The weights need only the innovation terms; the gains follow if any term is kept. A gain
+      // that fails (non-finite K or P_post) makes its model invalid, and the weights are redone.
+      for (std::size_t u = 0; u < L; ++u) s.gains[u].valid = terms_[j * L + u].valid;
+      if (!any_kept(j, p0, p1, s)) continue;
+      bool gains_changed = false;
+      for (std::size_t u = 0; u < L; ++u) {
+        if (!terms_[j * L + u].valid) continue;
+        s.gains[u] = terms_[j * L + u];
+        kalman_gain_terms<NX, NZ>(s.gains[u], moments(j, u).second, model_.H, model_.noise[u].R);
+        gains_changed = gains_changed || !s.gains[u].valid;
+      }
+      if (gains_changed && !any_kept(j, p0, p1, s)) continue;
+      if (rule_ == GmUpdateRule::kImf)
+        emit_imf(Z, j, p0, p1, s, out);
+      else
+        emit_mixture(Z, j, p0, p1, s, out);
     }
-    for (auto& part : parts) std::move(part.begin(), part.end(), std::back_inserter(updated));
-    components_ = std::move(updated);
   }
 
-  // Section 3 steps 3-5.
-  void update_imf(const MeasurementColumns<NZ>& Z, const std::vector<UpdateTerms<NX, NZ>>& terms,
-                  const GatedPairs& pairs) {
+  // Fills s.weight (and s.theta) for component j's pairs p0..p1-1 under the validity flags in
+  // s.gains; true if any weight reaches the prune threshold.
+  bool any_kept(std::size_t j, std::size_t p0, std::size_t p1, EmitScratch& s) const {
     const std::size_t L = model_.noise.size();
-    const std::size_t J = components_.size();
-    const auto M = static_cast<std::size_t>(Z.cols());
-    const std::vector<double> log_w = detection_log_weights();
-    // Per-model normalisers kappa + p_D sum_t w_t q^u_t(z), indexed [z * L + u].
-    const std::vector<double> log_denominator =
-        log_normalisers(M, L, pairs, [&](std::size_t j, std::size_t p, LogSumAccumulator* acc) {
-          for (std::size_t u = 0; u < L; ++u) acc[u].add(log_w[j] + pairs.log_q_of(p)[u]);
-        });
-
-    const std::size_t chunks = chunk_count(J, model_.threads);
-    std::vector<std::vector<Component>> parts(chunks);
-    parallel_chunks(J, chunks, [&](std::size_t part, std::size_t first, std::size_t last) {
-      auto& out_part = parts[part];
-      out_part.reserve(pairs.offsets[last] - pairs.offsets[first]);
-      std::vector<double> log_theta(L), theta(L), w_u(L);
-      std::vector<StateVector<NX>> m_u(L);
-      for (std::size_t j = first; j < last; ++j) {
-        const Component& c = components_[j];
-        for (std::size_t p = pairs.offsets[j]; p < pairs.offsets[j + 1]; ++p) {
-          const std::size_t zi = pairs.z[p];
-          const MeasurementVector<NZ> z = Z.col(static_cast<Eigen::Index>(zi));
-          const double* log_q = pairs.log_q_of(p);
-          // Model likelihoods Lambda^u = c_u N(z; eta^u, S^u), normalised in the log domain.
-          // A model whose innovation covariance failed contributes nothing (theta^u = 0).
-          for (std::size_t u = 0; u < L; ++u)
-            log_theta[u] = terms[j * L + u].valid ? log_prior_model(c, u) + log_q[u]
-                                                  : -std::numeric_limits<double>::infinity();
-          const double log_total = log_sum_exp(log_theta.data(), L);
-          if (!std::isfinite(log_total)) continue;
-          Component out;
-          out.label = c.label;
-          out.w = 0.0;
-          out.m = StateVector<NX>::Zero(c.m.size());
-          for (std::size_t u = 0; u < L; ++u) {
-            const auto& t = terms[j * L + u];
-            log_theta[u] -= log_total;
-            w_u[u] = std::exp(log_w[j] + log_q[u] - log_denominator[zi * L + u]);
-            const StateVector<NX>& prior = c.models.empty() ? c.m : c.models[u].m;
-            m_u[u] = t.valid ? StateVector<NX>(prior + t.K * (z - t.eta)) : prior;
-            theta[u] = std::exp(log_theta[u]);
-            out.w += theta[u] * w_u[u];
-            out.m += theta[u] * m_u[u];
-          }
-          out.P = StateCovariance<NX>::Zero(c.P.rows(), c.P.cols());
-          for (std::size_t u = 0; u < L; ++u) {
-            if (theta[u] == 0.0) continue;
-            const StateVector<NX> d = m_u[u] - out.m;
-            out.P += theta[u] * (terms[j * L + u].P_post + d * d.transpose());
-          }
-          symmetrize(out.P);
-          if (tracks_models()) {
-            out.models.resize(L);
-            for (std::size_t u = 0; u < L; ++u)
-              out.models[u] = {theta[u], m_u[u], terms[j * L + u].valid ? terms[j * L + u].P_post : c.models[u].P};
-          }
-          out_part.push_back(std::move(out));
+    const double T = model_.reduction.prune_threshold;
+    const double ninf = -std::numeric_limits<double>::infinity();
+    bool kept = false;
+    if (rule_ == GmUpdateRule::kMixture) {
+      s.weight.resize((p1 - p0) * L);
+      for (std::size_t p = p0; p < p1; ++p) {
+        const double log_den = log_denominator_[pairs_.z[p]];
+        const double* log_q = pairs_.log_q_of(p);
+        for (std::size_t u = 0; u < L; ++u) {
+          const double w = s.gains[u].valid ? std::exp(log_w_[j] + log_delta_[u] + log_q[u] - log_den)
+                                             : std::numeric_limits<double>::quiet_NaN();  // no term
+          s.weight[(p - p0) * L + u] = w;
+          kept = kept || w >= T;
         }
       }
-    });
-    std::size_t total = J;
-    for (const auto& part : parts) total += part.size();
-    std::vector<Component> updated;
-    updated.reserve(total);
-    for (const auto& c : components_) updated.push_back(missed_detection(c));
-    for (auto& part : parts) std::move(part.begin(), part.end(), std::back_inserter(updated));
-    components_ = std::move(updated);
+      return kept;
+    }
+    const Component& c = components_[j];
+    for (std::size_t u = 0; u < L; ++u) s.log_prior[u] = log_prior_model(c, u);
+    s.weight.resize(p1 - p0);
+    s.theta.resize((p1 - p0) * L);
+    for (std::size_t p = p0; p < p1; ++p) {
+      const std::size_t zi = pairs_.z[p];
+      const double* log_q = pairs_.log_q_of(p);
+      double* theta = s.theta.data() + (p - p0) * L;
+      // Model likelihoods Lambda^u = c_u N(z; eta^u, S^u), normalised in the log domain. A model
+      // whose update failed contributes nothing (theta^u = 0).
+      for (std::size_t u = 0; u < L; ++u) theta[u] = s.gains[u].valid ? s.log_prior[u] + log_q[u] : ninf;
+      const double log_total = log_sum_exp(theta, L);
+      double w = 0.0;
+      if (std::isfinite(log_total)) {
+        for (std::size_t u = 0; u < L; ++u) {
+          theta[u] = std::exp(theta[u] - log_total);
+          if (theta[u] > 0.0) w += theta[u] * std::exp(log_w_[j] + log_q[u] - log_denominator_[zi * L + u]);
+        }
+      } else {
+        w = std::numeric_limits<double>::quiet_NaN();  // not a term at all: dropped like a pruned one
+      }
+      s.weight[p - p0] = w;
+      kept = kept || w >= T;
+    }
+    return kept;
+  }
+
+  // Section 4 (and section 2 when L = 1): one term per gated (measurement, model).
+  void emit_mixture(const MeasurementColumns<NZ>& Z, std::size_t j, std::size_t p0, std::size_t p1,
+                    const EmitScratch& s, std::vector<Component>& out) const {
+    const std::size_t L = model_.noise.size();
+    const double T = model_.reduction.prune_threshold;
+    const Component& c = components_[j];
+    for (std::size_t p = p0; p < p1; ++p) {
+      const MeasurementVector<NZ> z = Z.col(static_cast<Eigen::Index>(pairs_.z[p]));
+      for (std::size_t u = 0; u < L; ++u) {
+        const double w = s.weight[(p - p0) * L + u];
+        if (!(w >= T)) continue;
+        const auto& t = s.gains[u];
+        Component& o = out.emplace_back();
+        o.w = w;
+        o.m = c.m;
+        o.m.noalias() += t.K * (z - t.eta);
+        o.P = t.P_post;
+        o.label = c.label;
+      }
+    }
+  }
+
+  // Section 3 steps 3-5: one fused term per gated measurement.
+  void emit_imf(const MeasurementColumns<NZ>& Z, std::size_t j, std::size_t p0, std::size_t p1, EmitScratch& s,
+                std::vector<Component>& out) const {
+    const std::size_t L = model_.noise.size();
+    const double T = model_.reduction.prune_threshold;
+    const Component& c = components_[j];
+    for (std::size_t p = p0; p < p1; ++p) {
+      const double w = s.weight[p - p0];
+      if (!(w >= T)) continue;
+      const MeasurementVector<NZ> z = Z.col(static_cast<Eigen::Index>(pairs_.z[p]));
+      const double* theta = s.theta.data() + (p - p0) * L;
+      Component& o = out.emplace_back();
+      o.label = c.label;
+      o.w = w;
+      o.m = StateVector<NX>::Zero(c.m.size());
+      for (std::size_t u = 0; u < L; ++u) {
+        const auto& t = s.gains[u];
+        const StateVector<NX>& prior = c.models.empty() ? c.m : c.models[u].m;
+        s.m_u[u] = prior;
+        if (t.valid) s.m_u[u].noalias() += t.K * (z - t.eta);
+        o.m += theta[u] * s.m_u[u];
+      }
+      o.P = StateCovariance<NX>::Zero(c.P.rows(), c.P.cols());
+      for (std::size_t u = 0; u < L; ++u) {
+        if (theta[u] == 0.0) continue;
+        const StateVector<NX> d = s.m_u[u] - o.m;
+        o.P.noalias() += theta[u] * (s.gains[u].P_post + d * d.transpose());
+      }
+      symmetrize(o.P);
+      if (tracks_models()) {
+        o.models.resize(L);
+        for (std::size_t u = 0; u < L; ++u)
+          o.models[u] = {theta[u], s.m_u[u], s.gains[u].valid ? s.gains[u].P_post : c.models[u].P};
+      }
+    }
   }
 
   // Missed detection under IMF: theta^u = c_u, so the fused weight is (1 - p_D) w and the fused
@@ -394,6 +465,19 @@ class GmPhdEngine {
   std::vector<double> log_delta_;
   std::vector<Component> components_;
   Label next_label_ = 1;
+
+  // Scratch kept between scans, so a filter in its steady state does not allocate.
+  std::vector<Component> next_;
+  std::vector<UpdateTerms<NX, NZ>> terms_;
+  GatedPairs pairs_;
+  GatingWorkspace gating_;
+  std::vector<double> log_w_, log_denominator_;
+  std::vector<std::size_t> by_z_start_, by_z_fill_;
+  std::vector<std::uint32_t> by_z_owner_, by_z_pair_;
+  EmitScratch scratch_;
+  std::vector<EmitScratch> chunk_scratch_;
+  std::vector<std::vector<Component>> parts_;
+  MixtureReducer<NX> reducer_;
 };
 
 }  // namespace imfphd

@@ -35,14 +35,15 @@ void kalman_predict(StateVector<NX>& m, StateCovariance<NX>& P, const StateCovar
 // covariance S (through its Cholesky factor), gain K and the Joseph-form posterior covariance.
 template <int NX, int NZ>
 struct UpdateTerms {
+  // The innovation part first: gating reads only these, and they share the first cache lines.
   MeasurementVector<NZ> eta;
   MeasurementCovariance<NZ> S_inv;
   MeasurementVector<NZ>
       S_diag;  // diagonal of S: the gate ellipse's per-axis half-widths are sqrt(gamma S_ii)
-  GainMatrix<NX, NZ> K;
-  StateCovariance<NX> P_post;
   double log_norm = 0.0;  // -(nz log 2 pi + log det S) / 2
   bool valid = false;     // false if S was not positive definite (the component is not updated)
+  GainMatrix<NX, NZ> K;
+  StateCovariance<NX> P_post;
 
   // Squared Mahalanobis distance of z from eta under S.
   double distance_squared(const MeasurementVector<NZ>& z) const {
@@ -56,16 +57,18 @@ struct UpdateTerms {
 // likelihood need. Cheap, so it is computed for every component; the gain and posterior
 // covariance follow only for components that gate at least one measurement.
 template <int NX, int NZ>
-UpdateTerms<NX, NZ> kalman_innovation_terms(const StateVector<NX>& m, const StateCovariance<NX>& P,
-                                            const MeasurementMatrix<NZ, NX>& H, const MeasurementVector<NZ>& mu,
-                                            const MeasurementCovariance<NZ>& R) {
-  UpdateTerms<NX, NZ> t;
-  t.eta = H * m + mu;
+void kalman_innovation_terms(UpdateTerms<NX, NZ>& t, const StateVector<NX>& m, const StateCovariance<NX>& P,
+                             const MeasurementMatrix<NZ, NX>& H, const MeasurementVector<NZ>& mu,
+                             const MeasurementCovariance<NZ>& R) {
+  t.valid = false;
+  t.log_norm = 0.0;
+  t.eta.noalias() = H * m;
+  t.eta += mu;
   MeasurementCovariance<NZ> S = H * P * H.transpose() + R;
   symmetrize(S);
   t.S_diag = S.diagonal();
   const Eigen::LLT<MeasurementCovariance<NZ>> llt(S);
-  if (llt.info() != Eigen::Success) return t;
+  if (llt.info() != Eigen::Success) return;
   const auto nz = static_cast<double>(S.rows());
   double log_det = 0.0;
   for (Eigen::Index i = 0; i < S.rows(); ++i) log_det += std::log(llt.matrixLLT()(i, i));
@@ -77,6 +80,14 @@ UpdateTerms<NX, NZ> kalman_innovation_terms(const StateVector<NX>& m, const Stat
   }
   symmetrize(t.S_inv);
   t.valid = t.S_inv.allFinite() && std::isfinite(t.log_norm);
+}
+
+template <int NX, int NZ>
+UpdateTerms<NX, NZ> kalman_innovation_terms(const StateVector<NX>& m, const StateCovariance<NX>& P,
+                                            const MeasurementMatrix<NZ, NX>& H, const MeasurementVector<NZ>& mu,
+                                            const MeasurementCovariance<NZ>& R) {
+  UpdateTerms<NX, NZ> t;
+  kalman_innovation_terms<NX, NZ>(t, m, P, H, mu, R);
   return t;
 }
 

@@ -1,10 +1,11 @@
 #pragma once
 // Mixture reduction of Vo & Ma (2006) Table II: prune, greedy merge, cap (ALGORITHMS.md section 2).
+// MixtureReducer keeps its scratch buffers between calls, so a filter reducing every scan does
+// not allocate once its buffers have grown to the scan's size.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <limits>
-#include <numeric>
 #include <vector>
 
 #include "imfphd/filters/gm_component.hpp"
@@ -13,41 +14,49 @@
 
 namespace imfphd {
 
-// Drops every component with w < T; the dropped mass is not redistributed.
+// Drops every component with w < T (and any NaN weight); the dropped mass is not redistributed.
 template <int NX>
 void prune(std::vector<GmComponent<NX>>& components, double T) {
   std::erase_if(components, [T](const GmComponent<NX>& c) { return !(c.w >= T); });
 }
 
-// Indices ordered by descending weight, ties by position: the order the greedy merge visits.
+// A component's place in the greedy order: descending weight, ties by position.
+struct WeightRank {
+  double w;
+  std::uint32_t index;
+  friend bool operator<(const WeightRank& a, const WeightRank& b) {
+    return a.w > b.w || (a.w == b.w && a.index < b.index);
+  }
+};
+
 template <int NX>
-std::vector<std::size_t> order_by_weight(const std::vector<GmComponent<NX>>& components) {
-  std::vector<std::size_t> order(components.size());
-  std::iota(order.begin(), order.end(), std::size_t{0});
-  std::stable_sort(order.begin(), order.end(),
-                   [&](std::size_t a, std::size_t b) { return components[a].w > components[b].w; });
-  return order;
+void weight_order(const std::vector<GmComponent<NX>>& components, std::vector<WeightRank>& order) {
+  order.resize(components.size());
+  for (std::size_t i = 0; i < components.size(); ++i) {
+    const double w = components[i].w;
+    order[i] = {w == w ? w : -std::numeric_limits<double>::infinity(), static_cast<std::uint32_t>(i)};
+  }
+  std::sort(order.begin(), order.end());
 }
 
 // Moment-matched merge of the components at `members` (the first is the heaviest, whose label
 // is kept). Per-model moments are merged too when the components carry them (section 3, step 6).
-template <int NX>
-GmComponent<NX> merge_members(const std::vector<GmComponent<NX>>& components,
-                              const std::vector<std::size_t>& members) {
+template <int NX, class Index>
+GmComponent<NX> merge_members(const std::vector<GmComponent<NX>>& components, const std::vector<Index>& members) {
   const GmComponent<NX>& head = components[members.front()];
   GmComponent<NX> out;
   out.label = head.label;
   out.w = 0.0;
   out.m = StateVector<NX>::Zero(head.m.size());
-  for (std::size_t i : members) {
+  for (auto i : members) {
     out.w += components[i].w;
     out.m += components[i].w * components[i].m;
   }
   out.m /= out.w;
   out.P = StateCovariance<NX>::Zero(head.P.rows(), head.P.cols());
-  for (std::size_t i : members) {
+  for (auto i : members) {
     const StateVector<NX> d = components[i].m - out.m;
-    out.P += components[i].w * (components[i].P + d * d.transpose());
+    out.P.noalias() += components[i].w * (components[i].P + d * d.transpose());
   }
   out.P /= out.w;
   symmetrize(out.P);
@@ -59,7 +68,7 @@ GmComponent<NX> merge_members(const std::vector<GmComponent<NX>>& components,
     auto& mu = out.models[u];
     double mass = 0.0;
     mu.m = StateVector<NX>::Zero(head.m.size());
-    for (std::size_t i : members) {
+    for (auto i : members) {
       const double a = components[i].w * components[i].models[u].theta;
       mass += a;
       mu.m += a * components[i].models[u].m;
@@ -68,10 +77,10 @@ GmComponent<NX> merge_members(const std::vector<GmComponent<NX>>& components,
     if (mass > 0.0) {
       mu.m /= mass;
       mu.P = StateCovariance<NX>::Zero(head.P.rows(), head.P.cols());
-      for (std::size_t i : members) {
+      for (auto i : members) {
         const double a = components[i].w * components[i].models[u].theta;
         const StateVector<NX> d = components[i].models[u].m - mu.m;
-        mu.P += a * (components[i].models[u].P + d * d.transpose());
+        mu.P.noalias() += a * (components[i].models[u].P + d * d.transpose());
       }
       mu.P /= mass;
       symmetrize(mu.P);
@@ -83,137 +92,194 @@ GmComponent<NX> merge_members(const std::vector<GmComponent<NX>>& components,
   return out;
 }
 
-// Squared Mahalanobis distance test (m_i - m_j)' P_j^-1 (m_i - m_j) <= U, with P_j factored once.
+// Squared Mahalanobis distance test (m_i - m_j)' P_j^-1 (m_i - m_j) <= U. P_j = L L' is factored
+// once per head and L^-1 kept, so each test is one triangular product: |L^-1 d|^2 = d' P_j^-1 d.
+// A head whose covariance is not positive definite admits nothing but itself.
 template <int NX>
 class MergeGate {
  public:
-  MergeGate(const GmComponent<NX>& head, double U) : m_(head.m), llt_(head.P), U_(U) {}
+  MergeGate(const GmComponent<NX>& head, double U) : m_(head.m), U_(U) {
+    const Eigen::LLT<StateCovariance<NX>> llt(head.P);
+    ok_ = llt.info() == Eigen::Success;
+    if (ok_) {
+      L_inv_ = llt.matrixL().solve(StateCovariance<NX>::Identity(head.P.rows(), head.P.cols()));
+      ok_ = L_inv_.allFinite();
+    }
+  }
   bool admits(const GmComponent<NX>& c) const {
+    if (!ok_) return false;
     const StateVector<NX> d = c.m - m_;
-    return d.dot(llt_.solve(d)) <= U_;
+    const StateVector<NX> y = L_inv_.template triangularView<Eigen::Lower>() * d;
+    return y.squaredNorm() <= U_;
   }
 
  private:
   StateVector<NX> m_;
-  Eigen::LLT<StateCovariance<NX>> llt_;
+  StateCovariance<NX> L_inv_;
   double U_;
+  bool ok_ = false;
+};
+
+template <int NX>
+class MixtureReducer {
+ public:
+  using Component = GmComponent<NX>;
+
+  // Greedy merge, heaviest first (ALGORITHMS.md section 2), consuming `in` (its contents are left
+  // unspecified) and writing the merged components to `out` in head order.
+  //
+  // With axis0 >= 0 and a finite U the candidates of each head are looked up in a grid over two
+  // state axes (axis1 < 0: one axis). A component i can pass the head j's test only if
+  // (m_i - m_j)_a^2 <= U P_j,aa on every axis a (d' P^-1 d >= d_a^2 / P_aa), so only the box of
+  // half-widths sqrt(U P_aa) (widened by a relative 1e-6 against round-off) is searched. The
+  // candidates are tested in the heaviest-first order, so heads, members and merged moments are
+  // exactly those of the brute-force merge (axis0 < 0), which tests every remaining component.
+  void merge(std::vector<Component>& in, double U, int axis0, int axis1, std::vector<Component>& out) {
+    const std::size_t J = in.size();
+    out.clear();
+    weight_order(in, order_);
+    used_.assign(J, 0);
+    const bool indexed = axis0 >= 0 && U < std::numeric_limits<double>::infinity();
+    if (indexed) index(in, axis0, axis1);
+    for (std::size_t a = 0; a < J; ++a) {
+      const std::uint32_t j = order_[a].index;
+      if (used_[j]) continue;
+      used_[j] = 1;
+      members_.assign(1, j);
+      const MergeGate<NX> gate(in[j], U);
+      if (indexed) {
+        gather_candidates(in[j], U, axis0, axis1);
+      } else {
+        candidates_.clear();
+        for (std::size_t b = a + 1; b < J; ++b)
+          if (!used_[order_[b].index]) candidates_.push_back(static_cast<std::uint32_t>(b));
+      }
+      for (std::uint32_t r : candidates_) {
+        const std::uint32_t i = order_[r].index;
+        if (gate.admits(in[i])) {
+          used_[i] = 1;
+          members_.push_back(i);
+        }
+      }
+      if (members_.size() == 1)
+        out.push_back(std::move(in[j]));  // a lone head is its own merge, without round-off
+      else
+        out.push_back(merge_members(in, members_));
+    }
+  }
+
+  // Keeps the J_max heaviest (ties by position) in descending weight order and rescales them so
+  // the total mass is unchanged (as Vo's code does).
+  void cap(std::vector<Component>& components, std::size_t J_max) {
+    if (components.size() <= J_max) return;
+    double before = 0.0;
+    for (const auto& c : components) before += c.w;
+    weight_order_partial(components, J_max);
+    kept_.clear();
+    double after = 0.0;
+    for (std::size_t a = 0; a < J_max; ++a) {
+      kept_.push_back(std::move(components[order_[a].index]));
+      after += kept_.back().w;
+    }
+    if (after > 0.0)
+      for (auto& c : kept_) c.w *= before / after;
+    components.swap(kept_);
+  }
+
+  // Prune, merge (indexed on the given axes, or by brute force with axis0 < 0), cap.
+  void reduce(std::vector<Component>& components, const ReductionParameters& params, int axis0, int axis1) {
+    prune(components, params.prune_threshold);
+    merge(components, params.merge_threshold, axis0, axis1, merged_);
+    components.swap(merged_);
+    cap(components, params.max_components);
+  }
+
+ private:
+  void index(const std::vector<Component>& in, int axis0, int axis1) {
+    const std::size_t J = in.size();
+    rank_.resize(J);
+    for (std::size_t a = 0; a < J; ++a) rank_[order_[a].index] = static_cast<std::uint32_t>(a);
+    x_.resize(J);
+    y_.resize(axis1 >= 0 ? J : 0);
+    for (std::size_t i = 0; i < J; ++i) {
+      x_[i] = in[i].m[axis0];
+      if (axis1 >= 0) y_[i] = in[i].m[axis1];
+    }
+    grid_.build(x_.data(), axis1 >= 0 ? y_.data() : nullptr, J);
+  }
+
+  // The unused components in the head's box, as ranks in increasing order.
+  void gather_candidates(const Component& head, double U, int axis0, int axis1) {
+    const auto half_width = [U](const StateCovariance<NX>& P, int axis) {
+      const double h = std::sqrt(U * P(axis, axis)) * (1.0 + 1e-6);
+      return h >= 0.0 ? h : std::numeric_limits<double>::infinity();
+    };
+    const double c0 = head.m[axis0], h0 = half_width(head.P, axis0);
+    const double c1 = axis1 >= 0 ? head.m[axis1] : 0.0;
+    const double h1 = axis1 >= 0 ? half_width(head.P, axis1) : 0.0;
+    candidates_.clear();
+    grid_.visit(c0 - h0, c0 + h0, c1 - h1, c1 + h1, [&](std::uint32_t i) {
+      // The box test is implied by the Mahalanobis test, and much cheaper.
+      if (used_[i] || !(std::abs(x_[i] - c0) <= h0)) return;
+      if (axis1 >= 0 && !(std::abs(y_[i] - c1) <= h1)) return;
+      candidates_.push_back(rank_[i]);
+    });
+    std::sort(candidates_.begin(), candidates_.end());
+  }
+
+  void weight_order_partial(const std::vector<Component>& components, std::size_t count) {
+    order_.resize(components.size());
+    for (std::size_t i = 0; i < components.size(); ++i) {
+      const double w = components[i].w;
+      order_[i] = {w == w ? w : -std::numeric_limits<double>::infinity(), static_cast<std::uint32_t>(i)};
+    }
+    std::partial_sort(order_.begin(), order_.begin() + static_cast<std::ptrdiff_t>(count), order_.end());
+  }
+
+  std::vector<WeightRank> order_;
+  std::vector<std::uint32_t> rank_, members_, candidates_;
+  std::vector<double> x_, y_;
+  std::vector<unsigned char> used_;
+  GridIndex grid_;
+  std::vector<Component> merged_, kept_;
 };
 
 // Greedy merge by brute force: O(J^2). The reference the faster bucketed merge is tested against.
 template <int NX>
-std::vector<GmComponent<NX>> merge_brute_force(const std::vector<GmComponent<NX>>& components, double U) {
-  const std::vector<std::size_t> order = order_by_weight(components);
-  std::vector<bool> used(components.size(), false);
-  std::vector<GmComponent<NX>> merged;
-  std::vector<std::size_t> members;
-  for (std::size_t a = 0; a < order.size(); ++a) {
-    const std::size_t j = order[a];
-    if (used[j]) continue;
-    const MergeGate<NX> gate(components[j], U);
-    members.assign(1, j);
-    used[j] = true;
-    for (std::size_t b = a + 1; b < order.size(); ++b) {
-      const std::size_t i = order[b];
-      if (!used[i] && gate.admits(components[i])) {
-        used[i] = true;
-        members.push_back(i);
-      }
-    }
-    merged.push_back(merge_members(components, members));
-  }
-  return merged;
+std::vector<GmComponent<NX>> merge_brute_force(std::vector<GmComponent<NX>> components, double U) {
+  MixtureReducer<NX> reducer;
+  std::vector<GmComponent<NX>> out;
+  reducer.merge(components, U, -1, -1, out);
+  return out;
 }
 
-// The greedy merge of merge_brute_force with the candidates of each head looked up in a grid over
-// two state axes (axis1 < 0: one axis). A component i can pass the head j's test only if
-// (m_i - m_j)_a^2 <= U P_j,aa on every axis a (d' P^-1 d >= d_a^2 / P_aa), so only the box of
-// half-widths sqrt(U P_aa) (widened by a relative 1e-6 against round-off) is searched. The
-// candidates are tested in the heaviest-first order, so heads, members and merged moments are
-// exactly those of merge_brute_force.
+// The greedy merge of merge_brute_force with each head's candidates looked up in a grid over
+// the state axes axis0 and axis1 (axis1 < 0: one axis): the same result in about J log J.
 template <int NX>
-std::vector<GmComponent<NX>> merge_bucketed(const std::vector<GmComponent<NX>>& components, double U,
-                                            int axis0, int axis1) {
-  const std::size_t J = components.size();
-  if (!(U < std::numeric_limits<double>::infinity()) || axis0 < 0) return merge_brute_force(components, U);
-  const std::vector<std::size_t> order = order_by_weight(components);
-  std::vector<std::uint32_t> rank(J);
-  for (std::size_t a = 0; a < J; ++a) rank[order[a]] = static_cast<std::uint32_t>(a);
-  std::vector<double> x(J), y(axis1 >= 0 ? J : 0);
-  for (std::size_t i = 0; i < J; ++i) {
-    x[i] = components[i].m[axis0];
-    if (axis1 >= 0) y[i] = components[i].m[axis1];
-  }
-  GridIndex grid;
-  grid.build(x.data(), axis1 >= 0 ? y.data() : nullptr, J);
-
-  const auto half_width = [U](const StateCovariance<NX>& P, int axis) {
-    const double h = std::sqrt(U * P(axis, axis)) * (1.0 + 1e-6);
-    return h >= 0.0 ? h : std::numeric_limits<double>::infinity();
-  };
-  std::vector<bool> used(J, false);
-  std::vector<GmComponent<NX>> merged;
-  std::vector<std::size_t> members;
-  std::vector<std::uint32_t> candidates;
-  for (std::size_t a = 0; a < J; ++a) {
-    const std::size_t j = order[a];
-    if (used[j]) continue;
-    const GmComponent<NX>& head = components[j];
-    const MergeGate<NX> gate(head, U);
-    members.assign(1, j);
-    used[j] = true;
-    const double h0 = half_width(head.P, axis0);
-    const double h1 = axis1 >= 0 ? half_width(head.P, axis1) : 0.0;
-    const double c1 = axis1 >= 0 ? head.m[axis1] : 0.0;
-    candidates.clear();
-    grid.visit(head.m[axis0] - h0, head.m[axis0] + h0, c1 - h1, c1 + h1, [&](std::uint32_t i) {
-      if (!used[i]) candidates.push_back(rank[i]);
-    });
-    std::sort(candidates.begin(), candidates.end());
-    for (std::uint32_t r : candidates) {
-      const std::size_t i = order[r];
-      if (gate.admits(components[i])) {
-        used[i] = true;
-        members.push_back(i);
-      }
-    }
-    merged.push_back(merge_members(components, members));
-  }
-  return merged;
+std::vector<GmComponent<NX>> merge_bucketed(std::vector<GmComponent<NX>> components, double U, int axis0,
+                                            int axis1) {
+  MixtureReducer<NX> reducer;
+  std::vector<GmComponent<NX>> out;
+  reducer.merge(components, U, axis0, axis1, out);
+  return out;
 }
 
-// Keeps the J_max heaviest and rescales them so the total mass is unchanged (as Vo's code does).
+// Keeps the J_max heaviest and rescales them so the total mass is unchanged.
 template <int NX>
 void cap(std::vector<GmComponent<NX>>& components, std::size_t J_max) {
-  if (components.size() <= J_max) return;
-  double before = 0.0;
-  for (const auto& c : components) before += c.w;
-  const std::vector<std::size_t> order = order_by_weight(components);
-  std::vector<GmComponent<NX>> kept;
-  kept.reserve(J_max);
-  double after = 0.0;
-  for (std::size_t a = 0; a < J_max; ++a) {
-    kept.push_back(std::move(components[order[a]]));
-    after += kept.back().w;
-  }
-  if (after > 0.0)
-    for (auto& c : kept) c.w *= before / after;
-  components = std::move(kept);
+  MixtureReducer<NX>().cap(components, J_max);
 }
 
 template <int NX>
 void reduce_brute_force(std::vector<GmComponent<NX>>& components, const ReductionParameters& params) {
-  prune(components, params.prune_threshold);
-  components = merge_brute_force(components, params.merge_threshold);
-  cap(components, params.max_components);
+  MixtureReducer<NX>().reduce(components, params, -1, -1);
 }
 
 // reduce_brute_force with the bucketed merge: the same result.
 template <int NX>
 void reduce_bucketed(std::vector<GmComponent<NX>>& components, const ReductionParameters& params, int axis0,
                      int axis1) {
-  prune(components, params.prune_threshold);
-  components = merge_bucketed(components, params.merge_threshold, axis0, axis1);
-  cap(components, params.max_components);
+  MixtureReducer<NX>().reduce(components, params, axis0, axis1);
 }
 
 }  // namespace imfphd
