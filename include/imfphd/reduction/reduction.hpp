@@ -106,9 +106,11 @@ class MergeGate {
       ok_ = L_inv_.allFinite();
     }
   }
-  bool admits(const GmComponent<NX>& c) const {
+  bool admits(const GmComponent<NX>& c) const { return admits_mean(c.m); }
+  template <class Mean>
+  bool admits_mean(const Mean& m) const {
     if (!ok_) return false;
-    const StateVector<NX> d = c.m - m_;
+    const StateVector<NX> d = m - m_;
     const StateVector<NX> y = L_inv_.template triangularView<Eigen::Lower>() * d;
     return y.squaredNorm() <= U_;
   }
@@ -138,33 +140,33 @@ class MixtureReducer {
     const std::size_t J = in.size();
     out.clear();
     weight_order(in, order_);
-    used_.assign(J, 0);
-    const bool indexed = axis0 >= 0 && U < std::numeric_limits<double>::infinity();
+    used_.assign(J, 0);  // by rank
+    const bool indexed = J > 0 && axis0 >= 0 && U < std::numeric_limits<double>::infinity();
     if (indexed) index(in, axis0, axis1);
     for (std::size_t a = 0; a < J; ++a) {
+      if (used_[a]) continue;
+      used_[a] = 1;
       const std::uint32_t j = order_[a].index;
-      if (used_[j]) continue;
-      used_[j] = 1;
-      members_.assign(1, j);
       const MergeGate<NX> gate(in[j], U);
+      members_.clear();
       if (indexed) {
-        gather_candidates(in[j], U, axis0, axis1);
+        admit_indexed(in[j], gate, U, axis0, axis1);
       } else {
-        candidates_.clear();
         for (std::size_t b = a + 1; b < J; ++b)
-          if (!used_[order_[b].index]) candidates_.push_back(static_cast<std::uint32_t>(b));
+          if (!used_[b] && gate.admits(in[order_[b].index])) {
+            used_[b] = 1;
+            members_.push_back(static_cast<std::uint32_t>(b));
+          }
       }
-      for (std::uint32_t r : candidates_) {
-        const std::uint32_t i = order_[r].index;
-        if (gate.admits(in[i])) {
-          used_[i] = 1;
-          members_.push_back(i);
-        }
-      }
-      if (members_.size() == 1)
+      if (members_.empty()) {
         out.push_back(std::move(in[j]));  // a lone head is its own merge, without round-off
-      else
-        out.push_back(merge_members(in, members_));
+        continue;
+      }
+      // Members in the heaviest-first order, head first: the order merge_members sums in.
+      std::sort(members_.begin(), members_.end());
+      for (auto& r : members_) r = order_[r].index;
+      members_.insert(members_.begin(), j);
+      out.push_back(merge_members(in, members_));
     }
   }
 
@@ -195,10 +197,11 @@ class MixtureReducer {
   }
 
  private:
+  // The grid over the components' positions on the two axes, and each component's rank, axis
+  // coordinates and mean stored in the grid's cell order, so a head's search reads memory in order.
   void index(const std::vector<Component>& in, int axis0, int axis1) {
     const std::size_t J = in.size();
-    rank_.resize(J);
-    for (std::size_t a = 0; a < J; ++a) rank_[order_[a].index] = static_cast<std::uint32_t>(a);
+    nx_ = static_cast<std::size_t>(in.front().m.size());
     x_.resize(J);
     y_.resize(axis1 >= 0 ? J : 0);
     for (std::size_t i = 0; i < J; ++i) {
@@ -206,10 +209,25 @@ class MixtureReducer {
       if (axis1 >= 0) y_[i] = in[i].m[axis1];
     }
     grid_.build(x_.data(), axis1 >= 0 ? y_.data() : nullptr, J);
+    rank_.resize(J);
+    for (std::size_t a = 0; a < J; ++a) rank_[order_[a].index] = static_cast<std::uint32_t>(a);
+    const auto& items = grid_.items();
+    slot_rank_.resize(J);
+    slot_x_.resize(J);
+    slot_y_.resize(J);
+    slot_mean_.resize(J * nx_);
+    for (std::size_t k = 0; k < J; ++k) {
+      const std::uint32_t i = items[k];
+      slot_rank_[k] = rank_[i];
+      slot_x_[k] = x_[i];
+      slot_y_[k] = axis1 >= 0 ? y_[i] : 0.0;
+      for (std::size_t e = 0; e < nx_; ++e) slot_mean_[k * nx_ + e] = in[i].m[static_cast<Eigen::Index>(e)];
+    }
   }
 
-  // The unused components in the head's box, as ranks in increasing order.
-  void gather_candidates(const Component& head, double U, int axis0, int axis1) {
+  // Marks used and collects (as ranks) the unused components the head's gate admits. Only the
+  // box of half-widths sqrt(U P_aa) can hold them; its test is implied by the gate's, and cheaper.
+  void admit_indexed(const Component& head, const MergeGate<NX>& gate, double U, int axis0, int axis1) {
     const auto half_width = [U](const StateCovariance<NX>& P, int axis) {
       const double h = std::sqrt(U * P(axis, axis)) * (1.0 + 1e-6);
       return h >= 0.0 ? h : std::numeric_limits<double>::infinity();
@@ -217,14 +235,14 @@ class MixtureReducer {
     const double c0 = head.m[axis0], h0 = half_width(head.P, axis0);
     const double c1 = axis1 >= 0 ? head.m[axis1] : 0.0;
     const double h1 = axis1 >= 0 ? half_width(head.P, axis1) : 0.0;
-    candidates_.clear();
-    grid_.visit(c0 - h0, c0 + h0, c1 - h1, c1 + h1, [&](std::uint32_t i) {
-      // The box test is implied by the Mahalanobis test, and much cheaper.
-      if (used_[i] || !(std::abs(x_[i] - c0) <= h0)) return;
-      if (axis1 >= 0 && !(std::abs(y_[i] - c1) <= h1)) return;
-      candidates_.push_back(rank_[i]);
+    grid_.visit_slots(c0 - h0, c0 + h0, c1 - h1, c1 + h1, [&](std::size_t k) {
+      const std::uint32_t r = slot_rank_[k];
+      if (used_[r] || !(std::abs(slot_x_[k] - c0) <= h0) || !(std::abs(slot_y_[k] - c1) <= h1)) return;
+      const Eigen::Map<const StateVector<NX>> mean(slot_mean_.data() + k * nx_, static_cast<Eigen::Index>(nx_));
+      if (!gate.admits_mean(mean)) return;
+      used_[r] = 1;
+      members_.push_back(r);
     });
-    std::sort(candidates_.begin(), candidates_.end());
   }
 
   void weight_order_partial(const std::vector<Component>& components, std::size_t count) {
@@ -237,8 +255,9 @@ class MixtureReducer {
   }
 
   std::vector<WeightRank> order_;
-  std::vector<std::uint32_t> rank_, members_, candidates_;
-  std::vector<double> x_, y_;
+  std::vector<std::uint32_t> rank_, members_, slot_rank_;
+  std::vector<double> x_, y_, slot_x_, slot_y_, slot_mean_;
+  std::size_t nx_ = 0;
   std::vector<unsigned char> used_;
   GridIndex grid_;
   std::vector<Component> merged_, kept_;

@@ -59,10 +59,20 @@ class GridIndex {
 
   std::size_t size() const { return n_; }
 
+  // The points in cell order: visit_slots hands out positions in this list, so a caller can keep
+  // its per-point data in the same order and read it sequentially while visiting.
+  const std::vector<std::uint32_t>& items() const { return items_; }
+
   // Calls f(i) for every point i in a cell that meets [x0, x1] x [y0, y1] (a superset of the
   // points in the box; the caller applies its exact test). Cells are visited row by row.
   template <class F>
   void visit(double x0, double x1, double y0, double y1, F&& f) const {
+    visit_slots(x0, x1, y0, y1, [&](std::size_t slot) { f(items_[slot]); });
+  }
+
+  // As visit, but calls f(slot) with the point's position in items().
+  template <class F>
+  void visit_slots(double x0, double x1, double y0, double y1, F&& f) const {
     if (n_ == 0 || !(x0 <= x1)) return;
     const std::size_t cx0 = clamp_axis(x0, 0), cx1 = clamp_axis(x1, 0);
     std::size_t cy0 = 0, cy1 = 0;
@@ -73,7 +83,7 @@ class GridIndex {
     }
     for (std::size_t cy = cy0; cy <= cy1; ++cy) {
       const std::size_t row = cy * cells_[0];
-      for (std::size_t p = start_[row + cx0]; p < start_[row + cx1 + 1]; ++p) f(items_[p]);
+      for (std::size_t p = start_[row + cx0]; p < start_[row + cx1 + 1]; ++p) f(p);
     }
   }
 
