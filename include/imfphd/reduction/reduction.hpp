@@ -92,32 +92,33 @@ GmComponent<NX> merge_members(const std::vector<GmComponent<NX>>& components, co
   return out;
 }
 
-// Squared Mahalanobis distance test (m_i - m_j)' P_j^-1 (m_i - m_j) <= U. P_j = L L' is factored
-// once per head and L^-1 kept, so each test is one triangular product: |L^-1 d|^2 = d' P_j^-1 d.
-// A head whose covariance is not positive definite admits nothing but itself.
+// Squared Mahalanobis distance test (m_i - m_j)' P_j^-1 (m_i - m_j) <= U with P_j^-1 formed once
+// per head. A Cholesky factorisation first checks that P_j is positive definite; a head whose
+// covariance is not admits nothing but itself. Small fixed sizes invert in closed form.
 template <int NX>
 class MergeGate {
  public:
   MergeGate(const GmComponent<NX>& head, double U) : m_(head.m), U_(U) {
     const Eigen::LLT<StateCovariance<NX>> llt(head.P);
     ok_ = llt.info() == Eigen::Success;
-    if (ok_) {
-      L_inv_ = llt.matrixL().solve(StateCovariance<NX>::Identity(head.P.rows(), head.P.cols()));
-      ok_ = L_inv_.allFinite();
-    }
+    if (!ok_) return;
+    if constexpr (NX != Eigen::Dynamic && NX <= 4)
+      P_inv_ = head.P.inverse();
+    else
+      P_inv_ = llt.solve(StateCovariance<NX>::Identity(head.P.rows(), head.P.cols()));
+    ok_ = P_inv_.allFinite();
   }
   bool admits(const GmComponent<NX>& c) const { return admits_mean(c.m); }
   template <class Mean>
   bool admits_mean(const Mean& m) const {
     if (!ok_) return false;
     const StateVector<NX> d = m - m_;
-    const StateVector<NX> y = L_inv_.template triangularView<Eigen::Lower>() * d;
-    return y.squaredNorm() <= U_;
+    return d.dot(P_inv_ * d) <= U_;
   }
 
  private:
   StateVector<NX> m_;
-  StateCovariance<NX> L_inv_;
+  StateCovariance<NX> P_inv_;
   double U_;
   bool ok_ = false;
 };
