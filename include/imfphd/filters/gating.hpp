@@ -33,23 +33,14 @@ template <int NX, int NZ>
 void score_pair(const std::vector<UpdateTerms<NX, NZ>>& terms, std::size_t j, std::size_t L,
                 const MeasurementVector<NZ>& z, double threshold, std::uint32_t index, GatedPairs& out) {
   double d2_min = std::numeric_limits<double>::infinity();
-  const std::size_t first = out.log_q.size();
-  out.log_q.resize(first + L);
-  for (std::size_t u = 0; u < L; ++u) {
-    const auto& t = terms[j * L + u];
-    if (!t.valid) {
-      out.log_q[first + u] = -std::numeric_limits<double>::infinity();
-      continue;
-    }
-    const double d2 = t.distance_squared(z);
-    d2_min = std::min(d2_min, d2);
-    out.log_q[first + u] = t.log_likelihood_at(d2);
-  }
-  if (d2_min <= threshold) {
-    out.z.push_back(index);
-  } else {
-    out.log_q.resize(first);
-  }
+  const UpdateTerms<NX, NZ>* t = terms.data() + j * L;
+  for (std::size_t u = 0; u < L; ++u)
+    if (t[u].valid) d2_min = std::min(d2_min, t[u].distance_squared(z));
+  if (!(d2_min <= threshold)) return;
+  out.z.push_back(index);
+  for (std::size_t u = 0; u < L; ++u)
+    out.log_q.push_back(t[u].valid ? t[u].log_likelihood_at(t[u].distance_squared(z))
+                                   : -std::numeric_limits<double>::infinity());
 }
 
 // Every component against every measurement: the exact reference for the indexed gate.

@@ -362,16 +362,21 @@ class GmPhdEngine {
       double* theta = s.theta.data() + (p - p0) * L;
       // Model likelihoods Lambda^u = c_u N(z; eta^u, S^u), normalised in the log domain. A model
       // whose update failed contributes nothing (theta^u = 0).
-      for (std::size_t u = 0; u < L; ++u) theta[u] = s.gains[u].valid ? s.log_prior[u] + log_q[u] : ninf;
-      const double log_total = log_sum_exp(theta, L);
-      double w = 0.0;
-      if (std::isfinite(log_total)) {
+      // theta^u = exp(l_u - peak) / sum_v exp(l_v - peak), l_u = log Lambda^u.
+      double peak = ninf;
+      for (std::size_t u = 0; u < L; ++u) {
+        theta[u] = s.gains[u].valid ? s.log_prior[u] + log_q[u] : ninf;
+        peak = std::max(peak, theta[u]);
+      }
+      double w = std::numeric_limits<double>::quiet_NaN();  // no finite Lambda: not a term at all
+      if (std::isfinite(peak)) {
+        double total = 0.0;
+        for (std::size_t u = 0; u < L; ++u) total += theta[u] = std::exp(theta[u] - peak);
+        w = 0.0;
         for (std::size_t u = 0; u < L; ++u) {
-          theta[u] = std::exp(theta[u] - log_total);
+          theta[u] /= total;
           if (theta[u] > 0.0) w += theta[u] * std::exp(log_w_[j] + log_q[u] - log_denominator_[zi * L + u]);
         }
-      } else {
-        w = std::numeric_limits<double>::quiet_NaN();  // not a term at all: dropped like a pruned one
       }
       s.weight[p - p0] = w;
       kept = kept || w >= T;

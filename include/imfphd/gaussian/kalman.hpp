@@ -67,6 +67,15 @@ void kalman_innovation_terms(UpdateTerms<NX, NZ>& t, const StateVector<NX>& m, c
   MeasurementCovariance<NZ> S = H * P * H.transpose() + R;
   symmetrize(S);
   t.S_diag = S.diagonal();
+  if constexpr (NZ == 2) {
+    // Closed form: S is positive definite iff S_00 > 0 and det S > 0 (Sylvester's criterion).
+    const double det = S(0, 0) * S(1, 1) - S(0, 1) * S(0, 1);
+    if (!(S(0, 0) > 0.0) || !(det > 0.0) || !std::isfinite(det)) return;
+    t.log_norm = -0.5 * (2.0 * kLogTwoPi + std::log(det));
+    t.S_inv << S(1, 1) / det, -S(0, 1) / det, -S(0, 1) / det, S(0, 0) / det;
+    t.valid = t.S_inv.allFinite() && std::isfinite(t.log_norm);
+    return;
+  }
   const Eigen::LLT<MeasurementCovariance<NZ>> llt(S);
   if (llt.info() != Eigen::Success) return;
   const auto nz = static_cast<double>(S.rows());
