@@ -2,10 +2,18 @@
 
 #include <cmath>
 
+#include "imfphd/core/error.hpp"
 #include "imfphd/sim/simulate.hpp"
 
 namespace imfphd {
 namespace {
+
+TEST(Simulate, ScenarioShortenedBelowATargetsLifeIsRejectedNotOverrun) {
+  Scenario s = paper_scenario();
+  s.scans = 60;  // targets 2-4 live until scan 100
+  EXPECT_THROW(generate_truth(s), InvalidArgument);
+  EXPECT_THROW(simulate_run(s, 1, 0), InvalidArgument);
+}
 
 TEST(PaperScenario, TruthMatchesTheTableOfAlgorithmsSection8) {
   const Scenario s = paper_scenario();

@@ -6,6 +6,7 @@
 namespace imfphd {
 
 Truth generate_truth(const Scenario& scenario) {
+  scenario.validate();  // a target living past the last scan would index past the truth table
   Truth truth;
   truth.scans.resize(static_cast<std::size_t>(scenario.scans));
   const Matrix& F = scenario.model.motion.F;

@@ -8,7 +8,8 @@
 
 namespace imfphd {
 
-// Noiseless truth: each target moves by motion.F from its state at birth.
+// Noiseless truth: each target moves by motion.F from its state at birth. Throws
+// InvalidArgument if the scenario is not valid (Scenario::validate).
 Truth generate_truth(const Scenario& scenario);
 
 // One scan's measurements per live target (detected with p_D, noise from the true mixture,
