@@ -145,6 +145,8 @@ class MixtureReducer {
     const bool indexed = J > 0 && axis0 >= 0 && U < std::numeric_limits<double>::infinity();
     if (indexed) index(in, axis0, axis1);
     for (std::size_t a = 0; a < J; ++a) {
+      // Heads come in weight order, scattered in memory: fetch a later one's data ahead of time.
+      if (a + kPrefetchAhead < J) prefetch(in, order_[a + kPrefetchAhead].index, indexed);
       if (used_[a]) continue;
       used_[a] = 1;
       const std::uint32_t j = order_[a].index;
@@ -198,6 +200,26 @@ class MixtureReducer {
   }
 
  private:
+  static constexpr std::size_t kPrefetchAhead = 6;
+
+  void prefetch(const std::vector<Component>& in, std::uint32_t i, bool indexed) const {
+#if defined(__GNUC__) || defined(__clang__)
+    const char* c = reinterpret_cast<const char*>(&in[i]);
+    for (std::size_t b = 0; b < sizeof(Component); b += 64) __builtin_prefetch(c + b);
+    if (indexed) {
+      const std::size_t k = slot_of_[i];
+      __builtin_prefetch(slot_x_.data() + k);
+      __builtin_prefetch(slot_y_.data() + k);
+      __builtin_prefetch(slot_rank_.data() + k);
+      __builtin_prefetch(slot_mean_.data() + k * nx_);
+    }
+#else
+    (void)in;
+    (void)i;
+    (void)indexed;
+#endif
+  }
+
   // The grid over the components' positions on the two axes, and each component's rank, axis
   // coordinates and mean stored in the grid's cell order, so a head's search reads memory in order.
   void index(const std::vector<Component>& in, int axis0, int axis1) {
@@ -217,8 +239,10 @@ class MixtureReducer {
     slot_x_.resize(J);
     slot_y_.resize(J);
     slot_mean_.resize(J * nx_);
+    slot_of_.resize(J);
     for (std::size_t k = 0; k < J; ++k) {
       const std::uint32_t i = items[k];
+      slot_of_[i] = static_cast<std::uint32_t>(k);
       slot_rank_[k] = rank_[i];
       slot_x_[k] = x_[i];
       slot_y_[k] = axis1 >= 0 ? y_[i] : 0.0;
@@ -256,7 +280,7 @@ class MixtureReducer {
   }
 
   std::vector<WeightRank> order_;
-  std::vector<std::uint32_t> rank_, members_, slot_rank_;
+  std::vector<std::uint32_t> rank_, members_, slot_rank_, slot_of_;
   std::vector<double> x_, y_, slot_x_, slot_y_, slot_mean_;
   std::size_t nx_ = 0;
   std::vector<unsigned char> used_;
