@@ -94,5 +94,41 @@ TEST(EngineExactness, IndexedImfWithTransitionMatrixEqualsBruteForce) {
   run_both(GmModel<4, 2>::from(m), GmUpdateRule::kImf, 40);
 }
 
+// update() does not build the terms below the prune threshold T. Against an engine that builds
+// every term (T = 0) and is pruned at T by hand before reducing, the components must be the
+// same, bit for bit, after every scan.
+void expect_early_prune_is_exact(GmUpdateRule rule) {
+  const Scenario s = paper_scenario();
+  const auto sim = simulate_run(s, 5, 1);
+  GmModel<4, 2> model = paper_model();
+  const double T = model.reduction.prune_threshold;
+  ASSERT_GT(T, 0.0);
+  Engine early(model, rule);
+  model.reduction.prune_threshold = 0.0;
+  Engine late(model, rule);
+  std::size_t dropped = 0;
+  for (int k = 1; k <= 60; ++k) {
+    const auto Z = columns(sim.measurements.at(k));
+    early.predict();
+    late.predict();
+    early.update(Z);
+    late.update(Z);
+    for (const auto& c : early.components()) ASSERT_GE(c.w, T) << "scan " << k;
+    const std::size_t all = late.components().size();
+    prune(late.components(), T);
+    dropped += all - late.components().size();
+    expect_same(late, early, k);
+    early.reduce();
+    late.reduce();
+    expect_same(late, early, k);
+  }
+  EXPECT_GT(dropped, 0u);  // there were terms below T to skip
+}
+
+TEST(EngineExactness, UpdateSkipsExactlyTheTermsPruneWouldDrop) {
+  expect_early_prune_is_exact(GmUpdateRule::kImf);
+  expect_early_prune_is_exact(GmUpdateRule::kMixture);
+}
+
 }  // namespace
 }  // namespace imfphd

@@ -19,9 +19,14 @@ TEST(PaperScenario, TruthMatchesTheTableOfAlgorithmsSection8) {
   const Scenario s = paper_scenario();
   const Truth truth = generate_truth(s);
   ASSERT_EQ(truth.scan_count(), 100);
-  struct Row { int id, born, dies; double px, vx, py, vy; };
-  const Row table[] = {{1, 1, 70, 20, 1.5, 20, 1.0}, {2, 1, 100, 180, -1.0, 30, 1.4},
-                       {3, 20, 100, 30, 1.3, 170, -1.2}, {4, 40, 100, 100, 0.2, 20, 1.5}};
+  struct Row {
+    int id, born, dies;
+    double px, vx, py, vy;
+  };
+  const Row table[] = {{1, 1, 70, 20, 1.5, 20, 1.0},
+                       {2, 1, 100, 180, -1.0, 30, 1.4},
+                       {3, 20, 100, 30, 1.3, 170, -1.2},
+                       {4, 40, 100, 100, 0.2, 20, 1.5}};
   for (int k = 1; k <= 100; ++k) {
     std::size_t live = 0;
     for (const auto& r : table) {
@@ -52,7 +57,8 @@ TEST(PaperScenario, MeanMeasurementCountIsDetectedTargetsPlusClutter) {
     const auto sim = simulate_run(s, 99, static_cast<std::uint64_t>(run));
     for (int k = 1; k <= s.scans; ++k) {
       total += static_cast<double>(sim.measurements.at(k).cols());
-      expected += s.model.measurement.p_D * static_cast<double>(sim.truth.at(k).size()) + s.model.clutter.rate;
+      expected +=
+          s.model.measurement.p_D * static_cast<double>(sim.truth.at(k).size()) + s.model.clutter.rate;
     }
   }
   // Per scan the count has variance ~ 10 (Poisson clutter) + n p(1-p); over 20,000 scans the
@@ -83,7 +89,8 @@ TEST(PaperScenario, NoiseModesAreSharedByBothCoordinates) {
     const auto sim = simulate_run(s, 1, static_cast<std::uint64_t>(run));
     for (int k = 1; k <= s.scans; ++k)
       for (Eigen::Index i = 0; i < sim.measurements.at(k).cols(); ++i) {
-        const Vector r = sim.measurements.at(k).col(i) - s.model.measurement.H * sim.truth.at(k)[static_cast<std::size_t>(i)].x;
+        const Vector r = sim.measurements.at(k).col(i) -
+                         s.model.measurement.H * sim.truth.at(k)[static_cast<std::size_t>(i)].x;
         const bool sx = std::abs(r[0]) < 0.5, sy = std::abs(r[1]) < 0.5;
         small += sx;
         both_small += sx && sy;

@@ -46,7 +46,8 @@ MeasurementHistory generate_measurements(const Scenario& scenario, const Truth& 
           box_cumulative.size() - 1);
       const Box& box = clutter.region.boxes[b];
       Vector z(nz);
-      for (Eigen::Index i = 0; i < nz; ++i) z[i] = box.lower[i] + uniform01(rng) * (box.upper[i] - box.lower[i]);
+      for (Eigen::Index i = 0; i < nz; ++i)
+        z[i] = box.lower[i] + uniform01(rng) * (box.upper[i] - box.lower[i]);
       Z.push_back(z);
     }
     MeasurementSet scan(nz, static_cast<Eigen::Index>(Z.size()));

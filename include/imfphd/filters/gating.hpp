@@ -45,8 +45,8 @@ void score_pair(const std::vector<UpdateTerms<NX, NZ>>& terms, std::size_t j, st
 
 // Every component against every measurement: the exact reference for the indexed gate.
 template <int NX, int NZ>
-void gate_brute_force(const std::vector<UpdateTerms<NX, NZ>>& terms, std::size_t L, const MeasurementColumns<NZ>& Z,
-                      double threshold, GatedPairs& out) {
+void gate_brute_force(const std::vector<UpdateTerms<NX, NZ>>& terms, std::size_t L,
+                      const MeasurementColumns<NZ>& Z, double threshold, GatedPairs& out) {
   out.models = L;
   out.z.clear();
   out.log_q.clear();
@@ -131,9 +131,11 @@ void gate_range_indexed(const std::vector<UpdateTerms<NX, NZ>>& terms, std::size
 // Indexed gating over all components, in `threads` chunks whose pair lists are joined in order:
 // the result equals gate_brute_force's for any thread count. Without a finite gate every pair counts.
 template <int NX, int NZ>
-void gate_indexed(const std::vector<UpdateTerms<NX, NZ>>& terms, std::size_t L, const MeasurementColumns<NZ>& Z,
-                  double threshold, std::size_t threads, GatedPairs& out, GatingWorkspace& ws) {
-  if (!std::isfinite(threshold) || Z.rows() == 0) return gate_brute_force<NX, NZ>(terms, L, Z, threshold, out);
+void gate_indexed(const std::vector<UpdateTerms<NX, NZ>>& terms, std::size_t L,
+                  const MeasurementColumns<NZ>& Z, double threshold, std::size_t threads, GatedPairs& out,
+                  GatingWorkspace& ws) {
+  if (!std::isfinite(threshold) || Z.rows() == 0)
+    return gate_brute_force<NX, NZ>(terms, L, Z, threshold, out);
   const std::size_t J = L == 0 ? 0 : terms.size() / L;
   index_measurements<NZ>(Z, ws);
   const std::size_t chunks = chunk_count(J, threads);

@@ -76,9 +76,10 @@ class GmPhdEngine {
     if (model_.spawns.empty()) {
       // In place, in parallel: each component's prediction depends on it alone.
       const std::size_t J = components_.size();
-      parallel_chunks(J, chunk_count(J, model_.threads, 256), [&](std::size_t, std::size_t first, std::size_t last) {
-        for (std::size_t j = first; j < last; ++j) survive(components_[j]);
-      });
+      parallel_chunks(J, chunk_count(J, model_.threads, 256),
+                      [&](std::size_t, std::size_t first, std::size_t last) {
+                        for (std::size_t j = first; j < last; ++j) survive(components_[j]);
+                      });
     } else {
       next_.clear();
       next_.reserve(components_.size() * (1 + model_.spawns.size()) + model_.births.size());
@@ -109,14 +110,15 @@ class GmPhdEngine {
     const std::size_t L = model_.noise.size();
     const std::size_t J = components_.size();
     terms_.resize(J * L);
-    parallel_chunks(J, chunk_count(J, model_.threads, 256), [&](std::size_t, std::size_t first, std::size_t last) {
-      for (std::size_t j = first; j < last; ++j)
-        for (std::size_t u = 0; u < L; ++u) {
-          const auto& n = model_.noise[u];
-          const auto [m, P] = moments(j, u);
-          kalman_innovation_terms<NX, NZ>(terms_[j * L + u], m, P, model_.H, n.mu, n.R);
-        }
-    });
+    parallel_chunks(J, chunk_count(J, model_.threads, 256),
+                    [&](std::size_t, std::size_t first, std::size_t last) {
+                      for (std::size_t j = first; j < last; ++j)
+                        for (std::size_t u = 0; u < L; ++u) {
+                          const auto& n = model_.noise[u];
+                          const auto [m, P] = moments(j, u);
+                          kalman_innovation_terms<NX, NZ>(terms_[j * L + u], m, P, model_.H, n.mu, n.R);
+                        }
+                    });
     if (model_.brute_force)
       gate_brute_force<NX, NZ>(terms_, L, Z, model_.gate_threshold, pairs_);
     else
@@ -265,15 +267,17 @@ class GmPhdEngine {
       }
     const double log_kappa = std::log(model_.kappa);
     log_denominator_.resize(M * slots);
-    parallel_chunks(M, chunk_count(M, model_.threads, 256), [&](std::size_t, std::size_t first, std::size_t last) {
-      std::vector<LogSumAccumulator> acc(slots, LogSumAccumulator(log_kappa));
-      for (std::size_t i = first; i < last; ++i) {
-        std::fill(acc.begin(), acc.end(), LogSumAccumulator(log_kappa));
-        for (std::size_t k = by_z_start_[i]; k < by_z_start_[i + 1]; ++k)
-          log_term(by_z_owner_[k], by_z_pair_[k], acc.data());
-        for (std::size_t s2 = 0; s2 < slots; ++s2) log_denominator_[i * slots + s2] = acc[s2].value();
-      }
-    });
+    parallel_chunks(M, chunk_count(M, model_.threads, 256),
+                    [&](std::size_t, std::size_t first, std::size_t last) {
+                      std::vector<LogSumAccumulator> acc(slots, LogSumAccumulator(log_kappa));
+                      for (std::size_t i = first; i < last; ++i) {
+                        std::fill(acc.begin(), acc.end(), LogSumAccumulator(log_kappa));
+                        for (std::size_t k = by_z_start_[i]; k < by_z_start_[i + 1]; ++k)
+                          log_term(by_z_owner_[k], by_z_pair_[k], acc.data());
+                        for (std::size_t s2 = 0; s2 < slots; ++s2)
+                          log_denominator_[i * slots + s2] = acc[s2].value();
+                      }
+                    });
   }
 
   // log(p_D w_j) of every predicted component: the detection terms' common factor.
@@ -285,9 +289,9 @@ class GmPhdEngine {
 
   // Per-chunk buffers of the emit step.
   struct EmitScratch {
-    std::vector<double> weight;      // per output term: its weight
-    std::vector<double> theta;       // IMF: per pair and model, the posterior model probability
-    std::vector<double> log_prior;   // IMF: per model, log c_u of the component at hand
+    std::vector<double> weight;              // per output term: its weight
+    std::vector<double> theta;               // IMF: per pair and model, the posterior model probability
+    std::vector<double> log_prior;           // IMF: per model, log c_u of the component at hand
     std::vector<UpdateTerms<NX, NZ>> gains;  // per model: the full update terms of the component
     std::vector<StateVector<NX>> m_u;
   };
@@ -345,7 +349,7 @@ class GmPhdEngine {
         const double* log_q = pairs_.log_q_of(p);
         for (std::size_t u = 0; u < L; ++u) {
           const double w = s.gains[u].valid ? std::exp(log_w_[j] + log_delta_[u] + log_q[u] - log_den)
-                                             : std::numeric_limits<double>::quiet_NaN();  // no term
+                                            : std::numeric_limits<double>::quiet_NaN();  // no term
           s.weight[(p - p0) * L + u] = w;
           kept = kept || w >= T;
         }
@@ -407,8 +411,8 @@ class GmPhdEngine {
   }
 
   // Section 3 steps 3-5: one fused term per gated measurement.
-  void emit_imf(const MeasurementColumns<NZ>& Z, std::size_t j, std::size_t p0, std::size_t p1, EmitScratch& s,
-                std::vector<Component>& out) const {
+  void emit_imf(const MeasurementColumns<NZ>& Z, std::size_t j, std::size_t p0, std::size_t p1,
+                EmitScratch& s, std::vector<Component>& out) const {
     const std::size_t L = model_.noise.size();
     const double T = model_.reduction.prune_threshold;
     const Component& c = components_[j];

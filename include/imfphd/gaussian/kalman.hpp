@@ -39,7 +39,7 @@ struct UpdateTerms {
   MeasurementVector<NZ> eta;
   MeasurementCovariance<NZ> S_inv;
   MeasurementVector<NZ>
-      S_diag;  // diagonal of S: the gate ellipse's per-axis half-widths are sqrt(gamma S_ii)
+      S_diag;             // diagonal of S: the gate ellipse's per-axis half-widths are sqrt(gamma S_ii)
   double log_norm = 0.0;  // -(nz log 2 pi + log det S) / 2
   bool valid = false;     // false if S was not positive definite (the component is not updated)
   GainMatrix<NX, NZ> K;
@@ -93,7 +93,8 @@ void kalman_innovation_terms(UpdateTerms<NX, NZ>& t, const StateVector<NX>& m, c
 
 template <int NX, int NZ>
 UpdateTerms<NX, NZ> kalman_innovation_terms(const StateVector<NX>& m, const StateCovariance<NX>& P,
-                                            const MeasurementMatrix<NZ, NX>& H, const MeasurementVector<NZ>& mu,
+                                            const MeasurementMatrix<NZ, NX>& H,
+                                            const MeasurementVector<NZ>& mu,
                                             const MeasurementCovariance<NZ>& R) {
   UpdateTerms<NX, NZ> t;
   kalman_innovation_terms<NX, NZ>(t, m, P, H, mu, R);
@@ -102,8 +103,8 @@ UpdateTerms<NX, NZ> kalman_innovation_terms(const StateVector<NX>& m, const Stat
 
 // Completes innovation terms with the gain K = P H' S^-1 and the Joseph-form posterior covariance.
 template <int NX, int NZ>
-void kalman_gain_terms(UpdateTerms<NX, NZ>& t, const StateCovariance<NX>& P, const MeasurementMatrix<NZ, NX>& H,
-                       const MeasurementCovariance<NZ>& R) {
+void kalman_gain_terms(UpdateTerms<NX, NZ>& t, const StateCovariance<NX>& P,
+                       const MeasurementMatrix<NZ, NX>& H, const MeasurementCovariance<NZ>& R) {
   if (!t.valid) return;
   t.K = P * H.transpose() * t.S_inv;
   // Joseph form: (I - K H) P (I - K H)' + K R K' stays symmetric positive definite under round-off.

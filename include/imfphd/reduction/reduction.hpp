@@ -42,7 +42,8 @@ void weight_order(const std::vector<GmComponent<NX>>& components, std::vector<We
 // Moment-matched merge of the components at `members` (the first is the heaviest, whose label
 // is kept). Per-model moments are merged too when the components carry them (section 3, step 6).
 template <int NX, class Index>
-GmComponent<NX> merge_members(const std::vector<GmComponent<NX>>& components, const std::vector<Index>& members) {
+GmComponent<NX> merge_members(const std::vector<GmComponent<NX>>& components,
+                              const std::vector<Index>& members) {
   const GmComponent<NX>& head = components[members.front()];
   GmComponent<NX> out;
   out.label = head.label;
@@ -263,7 +264,8 @@ class MixtureReducer {
     grid_.visit_slots(c0 - h0, c0 + h0, c1 - h1, c1 + h1, [&](std::size_t k) {
       const std::uint32_t r = slot_rank_[k];
       if (used_[r] || !(std::abs(slot_x_[k] - c0) <= h0) || !(std::abs(slot_y_[k] - c1) <= h1)) return;
-      const Eigen::Map<const StateVector<NX>> mean(slot_mean_.data() + k * nx_, static_cast<Eigen::Index>(nx_));
+      const Eigen::Map<const StateVector<NX>> mean(slot_mean_.data() + k * nx_,
+                                                   static_cast<Eigen::Index>(nx_));
       if (!gate.admits_mean(mean)) return;
       used_[r] = 1;
       members_.push_back(r);
