@@ -4,16 +4,14 @@
 #include <filesystem>
 #include <sstream>
 
+#include "csv_test_support.hpp"
 #include "imfphd/core/error.hpp"
 #include "imfphd/io/measurements_csv.hpp"
 
 namespace imfphd {
 namespace {
 
-testing::AssertionResult contains(const std::string& text, const std::string& part) {
-  if (text.find(part) != std::string::npos) return testing::AssertionSuccess();
-  return testing::AssertionFailure() << "'" << text << "' does not contain '" << part << "'";
-}
+using testing_support::contains;
 
 MeasurementHistory read_text(const std::string& text, int K) {
   std::istringstream in(text);
@@ -21,13 +19,7 @@ MeasurementHistory read_text(const std::string& text, int K) {
 }
 
 ParseError parse_error_of(const std::string& text, int K) {
-  try {
-    read_text(text, K);
-  } catch (const ParseError& e) {
-    return e;
-  }
-  ADD_FAILURE() << "expected a ParseError for:\n" << text;
-  return ParseError(SourceLocation{}, "");
+  return testing_support::expect_parse_error([&] { read_text(text, K); }, text);
 }
 
 MeasurementHistory sample_measurements() {
