@@ -130,5 +130,36 @@ TEST(EngineExactness, UpdateSkipsExactlyTheTermsPruneWouldDrop) {
   expect_early_prune_is_exact(GmUpdateRule::kMixture);
 }
 
+// On a tiled world every step runs in many chunks (several per thread, handed out as threads
+// come free); the components must not depend on the thread count.
+TEST(EngineExactness, TiledWorldGivesTheSameComponentsOnAnyThreadCount) {
+  const Scenario s = tile_scenario(paper_scenario(), 9);
+  const auto sim = simulate_run(s, 4, 0);
+  for (GmUpdateRule rule : {GmUpdateRule::kImf, GmUpdateRule::kMixture}) {
+    GmModel<4, 2> model = GmModel<4, 2>::from(s.model);
+    model.threads = 1;
+    Engine one(model, rule);
+    model.threads = 2;
+    Engine two(model, rule);
+    model.threads = 5;
+    Engine five(model, rule);
+    std::size_t largest = 0;
+    for (int k = 1; k <= 30; ++k) {
+      const auto Z = columns(sim.measurements.at(k));
+      for (Engine* e : {&one, &two, &five}) {
+        e->predict();
+        e->update(Z);
+      }
+      largest = std::max(largest, one.components().size());
+      expect_same(one, two, k);
+      expect_same(one, five, k);
+      for (Engine* e : {&one, &two, &five}) e->reduce();
+      expect_same(one, two, k);
+      expect_same(one, five, k);
+    }
+    EXPECT_GT(largest, 16u * 64u);  // enough components for 16 chunks of 64
+  }
+}
+
 }  // namespace
 }  // namespace imfphd

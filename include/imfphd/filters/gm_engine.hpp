@@ -76,7 +76,7 @@ class GmPhdEngine {
     if (model_.spawns.empty()) {
       // In place, in parallel: each component's prediction depends on it alone.
       const std::size_t J = components_.size();
-      parallel_chunks(J, chunk_count(J, model_.threads, 256),
+      parallel_chunks(J, chunk_plan(J, model_.threads, 256),
                       [&](std::size_t, std::size_t first, std::size_t last) {
                         for (std::size_t j = first; j < last; ++j) survive(components_[j]);
                       });
@@ -110,7 +110,7 @@ class GmPhdEngine {
     const std::size_t L = model_.noise.size();
     const std::size_t J = components_.size();
     terms_.resize(J * L);
-    parallel_chunks(J, chunk_count(J, model_.threads, 256),
+    parallel_chunks(J, chunk_plan(J, model_.threads, 256),
                     [&](std::size_t, std::size_t first, std::size_t last) {
                       for (std::size_t j = first; j < last; ++j)
                         for (std::size_t u = 0; u < L; ++u) {
@@ -137,22 +137,30 @@ class GmPhdEngine {
       });
     }
 
-    const std::size_t chunks = chunk_count(J, model_.threads);
-    if (chunks == 1) {
-      next_.clear();
+    const ChunkPlan plan = chunk_plan(J, model_.threads);
+    next_.clear();
+    if (plan.chunks == 1) {
       emit_updated(Z, 0, J, scratch_, next_);
     } else {
-      parts_.resize(chunks);
-      chunk_scratch_.resize(chunks);
-      parallel_chunks(J, chunks, [&](std::size_t part, std::size_t first, std::size_t last) {
-        parts_[part].clear();
-        emit_updated(Z, first, last, chunk_scratch_[part], parts_[part]);
+      // Chunk 0 writes straight into next_, the others into their parts, which are then moved
+      // to their places after it, each chunk moving its own.
+      parts_.resize(plan.chunks);
+      chunk_scratch_.resize(plan.chunks);
+      parallel_chunks(J, plan, [&](std::size_t part, std::size_t first, std::size_t last) {
+        auto& out = part == 0 ? next_ : parts_[part];
+        out.clear();
+        emit_updated(Z, first, last, chunk_scratch_[part], out);
       });
-      std::size_t total = 0;
-      for (const auto& part : parts_) total += part.size();
-      next_.clear();
-      next_.reserve(total);
-      for (auto& part : parts_) std::move(part.begin(), part.end(), std::back_inserter(next_));
+      part_base_.resize(plan.chunks + 1);
+      part_base_[0] = 0;
+      part_base_[1] = next_.size();
+      for (std::size_t c = 1; c < plan.chunks; ++c) part_base_[c + 1] = part_base_[c] + parts_[c].size();
+      next_.resize(part_base_.back());
+      parallel_chunks(plan.chunks, {plan.chunks, plan.threads}, [&](std::size_t c, std::size_t, std::size_t) {
+        if (c == 0) return;
+        std::move(parts_[c].begin(), parts_[c].end(),
+                  next_.begin() + static_cast<std::ptrdiff_t>(part_base_[c]));
+      });
     }
     components_.swap(next_);
   }
@@ -267,7 +275,7 @@ class GmPhdEngine {
       }
     const double log_kappa = std::log(model_.kappa);
     log_denominator_.resize(M * slots);
-    parallel_chunks(M, chunk_count(M, model_.threads, 256),
+    parallel_chunks(M, chunk_plan(M, model_.threads, 256),
                     [&](std::size_t, std::size_t first, std::size_t last) {
                       std::vector<LogSumAccumulator> acc(slots, LogSumAccumulator(log_kappa));
                       for (std::size_t i = first; i < last; ++i) {
@@ -486,6 +494,7 @@ class GmPhdEngine {
   EmitScratch scratch_;
   std::vector<EmitScratch> chunk_scratch_;
   std::vector<std::vector<Component>> parts_;
+  std::vector<std::size_t> part_base_;
   MixtureReducer<NX> reducer_;
 };
 

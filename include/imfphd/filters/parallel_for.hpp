@@ -1,33 +1,66 @@
 #pragma once
-// Static partition of [0, n) into contiguous chunks run on std::threads. Callers write each
-// chunk's results into its own slot and combine the slots in chunk order, so the output does not
-// depend on the thread count.
+// [0, n) cut into contiguous chunks run on std::threads. Callers write each chunk's results into
+// its own slot and combine the slots in chunk order, so the output does not depend on the thread
+// count. There are several chunks per thread, handed out as threads come free: per-item costs are
+// uneven (births have wide gates; the heaviest components, listed first, keep the most terms), and
+// one chunk per thread left one thread doing most of the work.
 #include <algorithm>
+#include <atomic>
 #include <cstddef>
+#include <exception>
 #include <thread>
 #include <vector>
 
 namespace imfphd {
 
-// Number of chunks parallel_chunks will use for n items on `threads` threads.
-inline std::size_t chunk_count(std::size_t n, std::size_t threads, std::size_t min_per_chunk = 64) {
-  if (threads <= 1 || n < 2 * min_per_chunk) return 1;
-  return std::min(threads, n / min_per_chunk);
+// How n items are split: `chunks` contiguous chunks shared out among `threads` threads.
+struct ChunkPlan {
+  std::size_t chunks = 1;
+  std::size_t threads = 1;
+};
+
+inline constexpr std::size_t kChunksPerThread = 8;
+
+// The plan for n items on `threads` threads, with at least min_per_chunk items per chunk.
+inline ChunkPlan chunk_plan(std::size_t n, std::size_t threads, std::size_t min_per_chunk = 64) {
+  if (threads <= 1 || n < 2 * min_per_chunk) return {};
+  const std::size_t chunks = std::min(n / min_per_chunk, threads * kChunksPerThread);
+  return {chunks, std::min(threads, chunks)};
 }
 
-// Calls f(chunk, begin, end) for every chunk; chunk 0 runs on the calling thread.
+// The first item of chunk c of n items in `chunks` chunks (c == chunks gives n).
+inline std::size_t chunk_begin(std::size_t n, std::size_t chunks, std::size_t c) {
+  return n / chunks * c + std::min(c, n % chunks);
+}
+
+// Calls f(chunk, begin, end) once for every chunk of the plan; the calling thread is one of the
+// workers. The first exception a chunk throws is rethrown here once every thread has stopped.
 template <class F>
-void parallel_chunks(std::size_t n, std::size_t chunks, F&& f) {
-  if (chunks <= 1) {
-    f(std::size_t{0}, std::size_t{0}, n);
+void parallel_chunks(std::size_t n, ChunkPlan plan, F&& f) {
+  if (plan.chunks <= 1 || plan.threads <= 1) {
+    for (std::size_t c = 0; c < std::max<std::size_t>(plan.chunks, 1); ++c)
+      f(c, chunk_begin(n, std::max<std::size_t>(plan.chunks, 1), c),
+        chunk_begin(n, std::max<std::size_t>(plan.chunks, 1), c + 1));
     return;
   }
+  std::atomic<std::size_t> next{0};
+  std::vector<std::exception_ptr> errors(plan.threads);
+  const auto work = [&](std::size_t worker) {
+    try {
+      for (std::size_t c = next++; c < plan.chunks; c = next++)
+        f(c, chunk_begin(n, plan.chunks, c), chunk_begin(n, plan.chunks, c + 1));
+    } catch (...) {
+      errors[worker] = std::current_exception();
+      next = plan.chunks;  // the others stop after their current chunk
+    }
+  };
   std::vector<std::thread> pool;
-  pool.reserve(chunks - 1);
-  for (std::size_t c = 1; c < chunks; ++c)
-    pool.emplace_back([&, c] { f(c, n * c / chunks, n * (c + 1) / chunks); });
-  f(std::size_t{0}, std::size_t{0}, n / chunks);
+  pool.reserve(plan.threads - 1);
+  for (std::size_t t = 1; t < plan.threads; ++t) pool.emplace_back(work, t);
+  work(0);
   for (auto& t : pool) t.join();
+  for (const auto& e : errors)
+    if (e) std::rethrow_exception(e);
 }
 
 }  // namespace imfphd
