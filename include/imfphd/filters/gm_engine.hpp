@@ -349,6 +349,10 @@ class GmPhdEngine {
     const std::size_t L = model_.noise.size();
     const double T = model_.reduction.prune_threshold;
     const double ninf = -std::numeric_limits<double>::infinity();
+    // A weight whose log lies below log T by far more than exp's round-off is surely below T:
+    // it is recorded as 0 without calling exp, and emit skips it as it would the exact value.
+    // With T = 0 the bound is -inf and nothing is skipped.
+    const double log_T_bound = std::log(T) - 1e-9;
     bool kept = false;
     if (rule_ == GmUpdateRule::kMixture) {
       s.weight.resize((p1 - p0) * L);
@@ -356,8 +360,10 @@ class GmPhdEngine {
         const double log_den = log_denominator_[pairs_.z[p]];
         const double* log_q = pairs_.log_q_of(p);
         for (std::size_t u = 0; u < L; ++u) {
-          const double w = s.gains[u].valid ? std::exp(log_w_[j] + log_delta_[u] + log_q[u] - log_den)
-                                            : std::numeric_limits<double>::quiet_NaN();  // no term
+          const double log_weight = log_w_[j] + log_delta_[u] + log_q[u] - log_den;
+          const double w = !s.gains[u].valid          ? std::numeric_limits<double>::quiet_NaN()  // no term
+                           : log_weight < log_T_bound ? 0.0
+                                                      : std::exp(log_weight);
           s.weight[(p - p0) * L + u] = w;
           kept = kept || w >= T;
         }
@@ -372,6 +378,18 @@ class GmPhdEngine {
       const std::size_t zi = pairs_.z[p];
       const double* log_q = pairs_.log_q_of(p);
       double* theta = s.theta.data() + (p - p0) * L;
+      // w is a theta-weighted mean of exp(a_u), so it is at most the largest of them (a NaN
+      // a_u rules the shortcut out).
+      double a_max = ninf;
+      for (std::size_t u = 0; u < L; ++u) {
+        if (!s.gains[u].valid) continue;
+        const double a = log_w_[j] + log_q[u] - log_denominator_[zi * L + u];
+        if (!(a <= a_max)) a_max = a;
+      }
+      if (a_max < log_T_bound) {
+        s.weight[p - p0] = 0.0;
+        continue;
+      }
       // Model likelihoods Lambda^u = c_u N(z; eta^u, S^u), normalised in the log domain. A model
       // whose update failed contributes nothing (theta^u = 0).
       // theta^u = exp(l_u - peak) / sum_v exp(l_v - peak), l_u = log Lambda^u.
