@@ -195,7 +195,7 @@ std::size_t replay(const fs::path& dir, FuzzBody body) {
   return count;
 }
 
-// Inputs the fuzzers found (reported to the lead); both are undefined behaviour that the clang
+// Inputs the fuzzers found (reported to the lead); all are undefined behaviour that the clang
 // fuzz build's UBSan reports, while this GCC build happens to get through them:
 // - regressions/fuzz_filter_scan/grid_index_extent_overflow: points spanning more than DBL_MAX
 //   make GridIndex::build cast NaN to size_t (include/imfphd/spatial/grid_index.hpp); with other
@@ -203,6 +203,9 @@ std::size_t replay(const fs::path& dir, FuzzBody body) {
 // - regressions/fuzz_scenario_toml/toml_unreachable_nonascii_whitespace: toml++ 3.3.0 reaches
 //   TOML_UNREACHABLE in is_non_ascii_horizontal_whitespace for U+00A1..U+0499 where whitespace may
 //   appear (for example 'name = \u0144').
+// - regressions/fuzz_scenario_toml/toml_unreachable_control_char_in_string: a raw control
+//   character in a one-line string let toml++ end the string where the non-ASCII scan did not, and
+//   reach the same branch on U+013A; raw control characters are now rejected first.
 TEST(FileRobustness, KeptFuzzInputsReplayCleanly) {
   GTEST_FLAG_SET(death_test_style, "threadsafe");
   const auto run = [&](const std::string& target, FuzzBody body) {

@@ -496,5 +496,34 @@ TEST(ScenarioToml, NonAsciiOutsideStringsIsAPositionedError) {
   EXPECT_EQ(parse_scenario_toml(text, "ok.toml").name, "p\xc3\xa4per");
 }
 
+// TOML allows no raw control character but tab; toml++ could end a string with one in it where
+// the non-ASCII scan did not (the kept fuzz input toml_unreachable_control_char_in_string).
+TEST(ScenarioToml, ControlCharacterIsAPositionedError) {
+  using namespace std::string_literals;
+  struct Case {
+    std::string text;
+    std::size_t line, column;
+  };
+  for (const Case& c : {Case{"name = \"a\x01"
+                             "b\"\n"s,
+                             1, 10},
+                        Case{"name = \"ab\"\n\n  \0x = 1\n"s, 3, 3}, Case{"# a\x7F comment\n"s, 1, 4}}) {
+    try {
+      (void)parse_scenario_toml(c.text, "c.toml");
+      ADD_FAILURE() << "accepted: " << c.text;
+    } catch (const ParseError& e) {
+      EXPECT_NE(std::string(e.what()).find("control character"), std::string::npos) << e.what();
+      EXPECT_EQ(e.where().line, c.line) << e.what();
+      EXPECT_EQ(e.where().column, c.column) << e.what();
+    }
+  }
+  // Tabs and CR LF line ends stay allowed.
+  std::string text = scenario_to_toml(paper_scenario());
+  for (std::size_t at = text.find('\n'); at != std::string::npos; at = text.find('\n', at + 2))
+    text.insert(at, "\r");
+  text.replace(text.find("name = "), 7, "name\t=\t");
+  EXPECT_EQ(parse_scenario_toml(text, "crlf.toml").name, "paper");
+}
+
 }  // namespace
 }  // namespace imfphd

@@ -619,6 +619,20 @@ void reject_non_ascii_outside_strings(std::string_view text, const std::string& 
     }
     i += quote.size();
   };
+  // TOML allows no control character but tab (and CR LF line ends) anywhere, raw; with them
+  // toml++ can read a string's end differently from this scan, so they are rejected first.
+  for (std::size_t k = i, ln = 1, ls = i; k < text.size(); ++k) {
+    const auto b = static_cast<unsigned char>(text[k]);
+    if (b == '\n') {
+      ++ln;
+      ls = k + 1;
+    } else if ((b < 0x20 && b != '\t' && b != '\r') || b == 0x7F) {
+      char code[8];
+      std::snprintf(code, sizeof code, "0x%02X", b);
+      throw ParseError(SourceLocation{source_name, ln, k - ls + 1},
+                       std::string("control character ") + code + " (write it as an escape inside a string)");
+    }
+  }
   while (i < text.size()) {
     const char c = text[i];
     if (c == '#') {
