@@ -32,13 +32,24 @@ std::vector<GmComponent<4>> clustered(Rng& rng, std::size_t clusters, std::size_
   return out;
 }
 
+// Equal, or both NaN (a NaN weight or mean must come out as NaN on both paths).
+bool same(double a, double b) {
+  return a == b || (std::isnan(a) && std::isnan(b));
+}
+template <class M>
+bool same(const M& a, const M& b) {
+  for (Eigen::Index i = 0; i < a.size(); ++i)
+    if (!same(a.data()[i], b.data()[i])) return false;
+  return true;
+}
+
 void expect_same(const std::vector<GmComponent<4>>& a, const std::vector<GmComponent<4>>& b) {
   ASSERT_EQ(a.size(), b.size());
   for (std::size_t j = 0; j < a.size(); ++j) {
-    ASSERT_EQ(a[j].w, b[j].w) << j;
+    ASSERT_TRUE(same(a[j].w, b[j].w)) << j;
     ASSERT_EQ(a[j].label, b[j].label) << j;
-    ASSERT_TRUE(a[j].m == b[j].m) << j;
-    ASSERT_TRUE(a[j].P == b[j].P) << j;
+    ASSERT_TRUE(same(a[j].m, b[j].m)) << j;
+    ASSERT_TRUE(same(a[j].P, b[j].P)) << j;
     ASSERT_EQ(a[j].models.size(), b[j].models.size());
     for (std::size_t u = 0; u < a[j].models.size(); ++u) {
       ASSERT_EQ(a[j].models[u].theta, b[j].models[u].theta);
@@ -68,6 +79,37 @@ TEST(FastReduction, BucketedMergeHandlesLargeThresholdAndEmptyInput) {
   const double inf = std::numeric_limits<double>::infinity();
   expect_same(merge_brute_force(components, inf), merge_bucketed(components, inf, 0, 2));
   EXPECT_TRUE(merge_bucketed(std::vector<GmComponent<4>>{}, 4.0, 0, 2).empty());
+}
+
+// Large enough (over 2,048 components) for the three-pass merge that several threads use.
+TEST(FastReduction, MergeOnSeveralThreadsEqualsBruteForceMerge) {
+  Rng rng(21);
+  for (bool with_models : {false, true}) {
+    const auto components = clustered(rng, 120, 25, with_models);
+    const auto oracle = merge_brute_force(components, 4.0);
+    ASSERT_LT(oracle.size(), components.size() * 3 / 4);
+    for (std::size_t threads : {2, 3, 8}) {
+      expect_same(oracle, merge_bucketed(components, 4.0, 0, 2, threads));
+      expect_same(oracle, merge_bucketed(components, 4.0, 2, -1, threads));
+    }
+  }
+}
+
+// A component whose box is unbounded (an infinite or NaN variance) searches everything; NaN
+// weights and means, a covariance that is not positive definite and exact duplicates stay exact.
+TEST(FastReduction, MergeOnSeveralThreadsStaysExactOnDegenerateComponents) {
+  Rng rng(22);
+  auto components = clustered(rng, 100, 25, false);
+  components[10].P(0, 0) = std::numeric_limits<double>::infinity();
+  components[20].w = std::numeric_limits<double>::quiet_NaN();
+  components[30].m[2] = std::numeric_limits<double>::quiet_NaN();
+  components[40].P = -components[40].P;
+  components[50] = components[51];
+  const auto oracle = merge_brute_force(components, 4.0);
+  for (std::size_t threads : {1, 2, 4}) expect_same(oracle, merge_bucketed(components, 4.0, 0, 2, threads));
+  components[10].P(0, 0) = std::numeric_limits<double>::quiet_NaN();
+  const auto oracle_nan = merge_brute_force(components, 4.0);
+  for (std::size_t threads : {1, 2}) expect_same(oracle_nan, merge_bucketed(components, 4.0, 0, 2, threads));
 }
 
 TEST(FastReduction, ReduceBucketedEqualsReduceBruteForce) {

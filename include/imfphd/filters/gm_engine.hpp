@@ -169,7 +169,8 @@ class GmPhdEngine {
     if (model_.brute_force)
       reducer_.reduce(components_, model_.reduction, -1, -1);
     else
-      reducer_.reduce(components_, model_.reduction, model_.merge_axes[0], model_.merge_axes[1]);
+      reducer_.reduce(components_, model_.reduction, model_.merge_axes[0], model_.merge_axes[1],
+                      model_.threads);
   }
 
   // Every component with w above the threshold gives round(w) copies of its mean (Vo & Ma).

@@ -6,9 +6,11 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <vector>
 
 #include "imfphd/filters/gm_component.hpp"
+#include "imfphd/filters/parallel_for.hpp"
 #include "imfphd/models/filter_parameters.hpp"
 #include "imfphd/spatial/grid_index.hpp"
 
@@ -132,46 +134,25 @@ class MixtureReducer {
   // Greedy merge, heaviest first (ALGORITHMS.md section 2), consuming `in` (its contents are left
   // unspecified) and writing the merged components to `out` in head order.
   //
-  // With axis0 >= 0 and a finite U the candidates of each head are looked up in a grid over two
-  // state axes (axis1 < 0: one axis). A component i can pass the head j's test only if
+  // With axis0 >= 0 and a finite U the candidates of each component are looked up in a grid over
+  // two state axes (axis1 < 0: one axis). A component i can pass the head j's test only if
   // (m_i - m_j)_a^2 <= U P_j,aa on every axis a (d' P^-1 d >= d_a^2 / P_aa), so only the box of
-  // half-widths sqrt(U P_aa) (widened by a relative 1e-6 against round-off) is searched. The
-  // candidates are tested in the heaviest-first order, so heads, members and merged moments are
-  // exactly those of the brute-force merge (axis0 < 0), which tests every remaining component.
-  void merge(std::vector<Component>& in, double U, int axis0, int axis1, std::vector<Component>& out) {
-    const std::size_t J = in.size();
+  // half-widths sqrt(U P_aa) (widened by a relative 1e-6 against round-off) is searched.
+  // Without an index (axis0 < 0) every head tests every remaining component: the brute-force
+  // reference. All paths give the same heads, members and moments, whatever `threads` is.
+  void merge(std::vector<Component>& in, double U, int axis0, int axis1, std::vector<Component>& out,
+             std::size_t threads = 1) {
     out.clear();
     weight_order(in, order_);
-    used_.assign(J, 0);  // by rank
-    const bool indexed = J > 0 && axis0 >= 0 && U < std::numeric_limits<double>::infinity();
-    if (indexed) index(in, axis0, axis1);
-    for (std::size_t a = 0; a < J; ++a) {
-      // Heads come in weight order, scattered in memory: fetch a later one's data ahead of time.
-      if (a + kPrefetchAhead < J) prefetch(in, order_[a + kPrefetchAhead].index, indexed);
-      if (used_[a]) continue;
-      used_[a] = 1;
-      const std::uint32_t j = order_[a].index;
-      const MergeGate<NX> gate(in[j], U);
-      members_.clear();
-      if (indexed) {
-        admit_indexed(in[j], gate, U, axis0, axis1);
-      } else {
-        for (std::size_t b = a + 1; b < J; ++b)
-          if (!used_[b] && gate.admits(in[order_[b].index])) {
-            used_[b] = 1;
-            members_.push_back(static_cast<std::uint32_t>(b));
-          }
-      }
-      if (members_.empty()) {
-        out.push_back(std::move(in[j]));  // a lone head is its own merge, without round-off
-        continue;
-      }
-      // Members in the heaviest-first order, head first: the order merge_members sums in.
-      std::sort(members_.begin(), members_.end());
-      for (auto& r : members_) r = order_[r].index;
-      members_.insert(members_.begin(), j);
-      out.push_back(merge_members(in, members_));
+    if (in.empty() || axis0 < 0 || !(U < std::numeric_limits<double>::infinity())) {
+      merge_every_pair(in, U, out);
+      return;
     }
+    index(in, axis0, axis1);
+    if (chunk_plan(in.size(), threads, kMinPerChunk).threads > 1)
+      merge_in_passes(in, U, axis0, axis1, out, threads);
+    else
+      merge_by_heads(in, U, axis0, axis1, out);
   }
 
   // Keeps the J_max heaviest (ties by position) in descending weight order and rescales them so
@@ -193,36 +174,202 @@ class MixtureReducer {
   }
 
   // Prune, merge (indexed on the given axes, or by brute force with axis0 < 0), cap.
-  void reduce(std::vector<Component>& components, const ReductionParameters& params, int axis0, int axis1) {
+  void reduce(std::vector<Component>& components, const ReductionParameters& params, int axis0, int axis1,
+              std::size_t threads = 1) {
     prune(components, params.prune_threshold);
-    merge(components, params.merge_threshold, axis0, axis1, merged_);
+    merge(components, params.merge_threshold, axis0, axis1, merged_, threads);
     components.swap(merged_);
     cap(components, params.max_components);
   }
 
  private:
-  static constexpr std::size_t kPrefetchAhead = 6;
-
-  void prefetch(const std::vector<Component>& in, std::uint32_t i, bool indexed) const {
-#if defined(__GNUC__) || defined(__clang__)
-    const char* c = reinterpret_cast<const char*>(&in[i]);
-    for (std::size_t b = 0; b < sizeof(Component); b += 64) __builtin_prefetch(c + b);
-    if (indexed) {
-      const std::size_t k = slot_of_[i];
-      __builtin_prefetch(slot_x_.data() + k);
-      __builtin_prefetch(slot_y_.data() + k);
-      __builtin_prefetch(slot_rank_.data() + k);
-      __builtin_prefetch(slot_mean_.data() + k * nx_);
+  // The greedy merge as Table II states it: each head tests every component not yet merged.
+  void merge_every_pair(std::vector<Component>& in, double U, std::vector<Component>& out) {
+    const std::size_t J = in.size();
+    used_.assign(J, 0);  // by rank
+    for (std::size_t a = 0; a < J; ++a) {
+      if (used_[a]) continue;
+      used_[a] = 1;
+      const std::uint32_t j = order_[a].index;
+      const MergeGate<NX> gate(in[j], U);
+      members_.assign(1, j);
+      for (std::size_t b = a + 1; b < J; ++b)
+        if (!used_[b] && gate.admits(in[order_[b].index])) {
+          used_[b] = 1;
+          members_.push_back(order_[b].index);
+        }
+      if (members_.size() == 1)
+        out.push_back(std::move(in[j]));  // a lone head is its own merge, without round-off
+      else
+        out.push_back(merge_members(in, members_));
     }
+  }
+
+  // The greedy merge on one thread: each head searches its box for the components not yet
+  // merged. The candidates are tested in any order but collected as ranks and sorted, so the
+  // members reach merge_members in the heaviest-first order, as in merge_every_pair.
+  void merge_by_heads(std::vector<Component>& in, double U, int axis0, int axis1,
+                      std::vector<Component>& out) {
+    const std::size_t J = in.size();
+    used_.assign(J, 0);  // by rank
+    for (std::size_t a = 0; a < J; ++a) {
+      // Heads come in weight order, scattered in memory: fetch a later one's data ahead of time.
+      if (a + kPrefetchAhead < J) prefetch_rank(in, a + kPrefetchAhead);
+      if (used_[a]) continue;
+      used_[a] = 1;
+      const std::uint32_t j = order_[a].index;
+      const std::size_t k = slot_of_rank_[a];
+      const MergeGate<NX> gate(in[j], U);
+      members_.clear();
+      visit_box(in[j], slot_x_[k], slot_y_[k], U, axis0, axis1, [&](std::size_t k2, std::uint32_t r2) {
+        if (used_[r2] || !gate.admits_mean(slot_mean(k2))) return;
+        used_[r2] = 1;
+        members_.push_back(r2);
+      });
+      if (members_.empty()) {
+        out.push_back(std::move(in[j]));  // a lone head is its own merge, without round-off
+        continue;
+      }
+      std::sort(members_.begin(), members_.end());
+      for (auto& r : members_) r = order_[r].index;
+      members_.insert(members_.begin(), j);
+      out.push_back(merge_members(in, members_));
+    }
+  }
+
+  // The same merge in three passes, so that the costly parts run in memory order and in
+  // parallel, and only a cheap walk over flags follows the weight order:
+  //   1. (parallel, in grid-cell order) for every component i, the lighter components its gate
+  //      would admit were i a head: admitted_[i], in weight order;
+  //   2. (serial, in weight order) the greedy itself: an unmerged component becomes a head and
+  //      takes every still-unmerged component of its list;
+  //   3. (parallel over heads) the moment-matched merge of each head's members.
+  // Pass 2 makes the decisions of Table II's loop, in its order, and each head's members arrive
+  // in weight order, which is the order merge_members sums in: the result is the brute force's.
+  // It does more gate tests than merge_by_heads (every component searches its box, not only the
+  // heads), so it is used only when there are threads to share them.
+  void merge_in_passes(std::vector<Component>& in, double U, int axis0, int axis1,
+                       std::vector<Component>& out, std::size_t threads) {
+    const std::size_t J = in.size();
+    list_admitted(in, U, axis0, axis1, threads);
+
+    used_.assign(J, 0);  // by rank
+    members_.clear();
+    head_begin_.clear();
+    for (std::size_t a = 0; a < J; ++a) {
+      if (used_[a]) continue;
+      head_begin_.push_back(members_.size());
+      members_.push_back(static_cast<std::uint32_t>(a));
+      const std::size_t k = slot_of_rank_[a];
+      for (std::size_t p = admitted_begin_[k]; p < admitted_begin_[k + 1]; ++p) {
+        const std::uint32_t r = admitted_[p];
+        if (used_[r]) continue;
+        used_[r] = 1;
+        members_.push_back(r);
+      }
+    }
+    const std::size_t H = head_begin_.size();
+    head_begin_.push_back(members_.size());
+
+    out.resize(H);
+    const ChunkPlan plan = chunk_plan(H, threads, kMinPerChunk);
+    member_index_.resize(plan.chunks);
+    parallel_chunks(H, plan, [&](std::size_t c, std::size_t first, std::size_t last) {
+      auto& index = member_index_[c];
+      for (std::size_t h = first; h < last; ++h) {
+        const std::size_t b = head_begin_[h], e = head_begin_[h + 1];
+        if (e - b == 1) {
+          out[h] = std::move(in[order_[members_[b]].index]);  // a lone head, without round-off
+          continue;
+        }
+        index.clear();
+        for (std::size_t p = b; p < e; ++p) index.push_back(order_[members_[p]].index);
+        out[h] = merge_members(in, index);
+      }
+    });
+  }
+
+  // Pass 1 of merge_in_passes: admitted_[admitted_begin_[k] .. admitted_begin_[k + 1]) are the ranks,
+  // ascending, of the lighter components the gate of the component in slot k admits.
+  void list_admitted(const std::vector<Component>& in, double U, int axis0, int axis1, std::size_t threads) {
+    const std::size_t J = in.size();
+    const auto& items = grid_.items();
+    const ChunkPlan plan = chunk_plan(J, threads, kMinPerChunk);
+    admitted_parts_.resize(plan.chunks);
+    admitted_count_.resize(J);
+    parallel_chunks(J, plan, [&](std::size_t c, std::size_t first, std::size_t last) {
+      auto& part = admitted_parts_[c];
+      part.clear();
+      std::optional<MergeGate<NX>> gate;
+      for (std::size_t k = first; k < last; ++k) {
+        if (k + kPrefetchAhead < last) prefetch(in[items[k + kPrefetchAhead]]);
+        const Component& head = in[items[k]];
+        const std::uint32_t r = slot_rank_[k];
+        const std::size_t before = part.size();
+        gate.reset();  // formed only for a component with a lighter candidate in its box
+        visit_box(head, slot_x_[k], slot_y_[k], U, axis0, axis1, [&](std::size_t k2, std::uint32_t r2) {
+          if (r2 <= r) return;
+          if (!gate) gate.emplace(head, U);
+          if (gate->admits_mean(slot_mean(k2))) part.push_back(r2);
+        });
+        std::sort(part.begin() + static_cast<std::ptrdiff_t>(before), part.end());
+        admitted_count_[k] = static_cast<std::uint32_t>(part.size() - before);
+      }
+    });
+    admitted_begin_.resize(J + 1);
+    admitted_begin_[0] = 0;
+    for (std::size_t k = 0; k < J; ++k) admitted_begin_[k + 1] = admitted_begin_[k] + admitted_count_[k];
+    admitted_.resize(admitted_begin_[J]);
+    parallel_chunks(J, plan, [&](std::size_t c, std::size_t first, std::size_t) {
+      std::copy(admitted_parts_[c].begin(), admitted_parts_[c].end(),
+                admitted_.begin() + static_cast<std::ptrdiff_t>(admitted_begin_[first]));
+    });
+  }
+
+  // Calls f(slot, rank) for every component whose axis coordinates lie in the box of half-widths
+  // sqrt(U P_aa) around the head's, the head itself included. The box test is implied by the
+  // gate's and cheaper.
+  template <class F>
+  void visit_box(const Component& head, double c0, double c1, double U, int axis0, int axis1, F&& f) const {
+    const auto half_width = [U](const StateCovariance<NX>& P, int axis) {
+      const double h = std::sqrt(U * P(axis, axis)) * (1.0 + 1e-6);
+      return h >= 0.0 ? h : std::numeric_limits<double>::infinity();
+    };
+    const double h0 = half_width(head.P, axis0), h1 = axis1 >= 0 ? half_width(head.P, axis1) : 0.0;
+    grid_.visit_slots(c0 - h0, c0 + h0, c1 - h1, c1 + h1, [&](std::size_t k) {
+      if (std::abs(slot_x_[k] - c0) <= h0 && std::abs(slot_y_[k] - c1) <= h1) f(k, slot_rank_[k]);
+    });
+  }
+
+  Eigen::Map<const StateVector<NX>> slot_mean(std::size_t k) const {
+    return {slot_mean_.data() + k * nx_, static_cast<Eigen::Index>(nx_)};
+  }
+
+  static constexpr std::size_t kPrefetchAhead = 8;
+  static constexpr std::size_t kMinPerChunk = 1024;
+
+  static void prefetch(const Component& c) {
+#if defined(__GNUC__) || defined(__clang__)
+    const char* p = reinterpret_cast<const char*>(&c);
+    for (std::size_t b = 0; b < sizeof(Component); b += 64) __builtin_prefetch(p + b);
 #else
-    (void)in;
-    (void)i;
-    (void)indexed;
+    (void)c;
+#endif
+  }
+
+  // The data a head of rank a reads first: its component and its slot's coordinates and mean.
+  void prefetch_rank(const std::vector<Component>& in, std::size_t a) const {
+    prefetch(in[order_[a].index]);
+#if defined(__GNUC__) || defined(__clang__)
+    const std::size_t k = slot_of_rank_[a];
+    __builtin_prefetch(slot_x_.data() + k);
+    __builtin_prefetch(slot_y_.data() + k);
+    __builtin_prefetch(slot_mean_.data() + k * nx_);
 #endif
   }
 
   // The grid over the components' positions on the two axes, and each component's rank, axis
-  // coordinates and mean stored in the grid's cell order, so a head's search reads memory in order.
+  // coordinates and mean stored in the grid's cell order, so a box search reads memory in order.
   void index(const std::vector<Component>& in, int axis0, int axis1) {
     const std::size_t J = in.size();
     nx_ = static_cast<std::size_t>(in.front().m.size());
@@ -240,36 +387,15 @@ class MixtureReducer {
     slot_x_.resize(J);
     slot_y_.resize(J);
     slot_mean_.resize(J * nx_);
-    slot_of_.resize(J);
+    slot_of_rank_.resize(J);
     for (std::size_t k = 0; k < J; ++k) {
       const std::uint32_t i = items[k];
-      slot_of_[i] = static_cast<std::uint32_t>(k);
       slot_rank_[k] = rank_[i];
+      slot_of_rank_[rank_[i]] = static_cast<std::uint32_t>(k);
       slot_x_[k] = x_[i];
       slot_y_[k] = axis1 >= 0 ? y_[i] : 0.0;
       for (std::size_t e = 0; e < nx_; ++e) slot_mean_[k * nx_ + e] = in[i].m[static_cast<Eigen::Index>(e)];
     }
-  }
-
-  // Marks used and collects (as ranks) the unused components the head's gate admits. Only the
-  // box of half-widths sqrt(U P_aa) can hold them; its test is implied by the gate's, and cheaper.
-  void admit_indexed(const Component& head, const MergeGate<NX>& gate, double U, int axis0, int axis1) {
-    const auto half_width = [U](const StateCovariance<NX>& P, int axis) {
-      const double h = std::sqrt(U * P(axis, axis)) * (1.0 + 1e-6);
-      return h >= 0.0 ? h : std::numeric_limits<double>::infinity();
-    };
-    const double c0 = head.m[axis0], h0 = half_width(head.P, axis0);
-    const double c1 = axis1 >= 0 ? head.m[axis1] : 0.0;
-    const double h1 = axis1 >= 0 ? half_width(head.P, axis1) : 0.0;
-    grid_.visit_slots(c0 - h0, c0 + h0, c1 - h1, c1 + h1, [&](std::size_t k) {
-      const std::uint32_t r = slot_rank_[k];
-      if (used_[r] || !(std::abs(slot_x_[k] - c0) <= h0) || !(std::abs(slot_y_[k] - c1) <= h1)) return;
-      const Eigen::Map<const StateVector<NX>> mean(slot_mean_.data() + k * nx_,
-                                                   static_cast<Eigen::Index>(nx_));
-      if (!gate.admits_mean(mean)) return;
-      used_[r] = 1;
-      members_.push_back(r);
-    });
   }
 
   void weight_order_partial(const std::vector<Component>& components, std::size_t count) {
@@ -282,7 +408,9 @@ class MixtureReducer {
   }
 
   std::vector<WeightRank> order_;
-  std::vector<std::uint32_t> rank_, members_, slot_rank_, slot_of_;
+  std::vector<std::uint32_t> rank_, members_, slot_rank_, slot_of_rank_, admitted_, admitted_count_;
+  std::vector<std::size_t> head_begin_, admitted_begin_;
+  std::vector<std::vector<std::uint32_t>> admitted_parts_, member_index_;
   std::vector<double> x_, y_, slot_x_, slot_y_, slot_mean_;
   std::size_t nx_ = 0;
   std::vector<unsigned char> used_;
@@ -303,10 +431,10 @@ std::vector<GmComponent<NX>> merge_brute_force(std::vector<GmComponent<NX>> comp
 // the state axes axis0 and axis1 (axis1 < 0: one axis): the same result in about J log J.
 template <int NX>
 std::vector<GmComponent<NX>> merge_bucketed(std::vector<GmComponent<NX>> components, double U, int axis0,
-                                            int axis1) {
+                                            int axis1, std::size_t threads = 1) {
   MixtureReducer<NX> reducer;
   std::vector<GmComponent<NX>> out;
-  reducer.merge(components, U, axis0, axis1, out);
+  reducer.merge(components, U, axis0, axis1, out, threads);
   return out;
 }
 
