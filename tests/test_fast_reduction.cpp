@@ -125,5 +125,29 @@ TEST(FastReduction, ReduceBucketedEqualsReduceBruteForce) {
   EXPECT_EQ(a.size(), 50u);
 }
 
+// Large enough for the parallel weight sort (over 8,192 components) and the parallel cap: the
+// same components on any thread count, including weight ties at the J_max boundary.
+TEST(FastReduction, ReduceOnSeveralThreadsEqualsOneThread) {
+  Rng rng(31);
+  auto one = clustered(rng, 500, 25, false);
+  for (std::size_t i = 0; i < one.size(); i += 3) one[i].w = 0.5;  // ties everywhere
+  ReductionParameters params;
+  params.max_components = 4000;
+  MixtureReducer<4> serial;
+  auto input = one;
+  serial.reduce(one, params, 0, 2, 1);
+  ASSERT_EQ(one.size(), 4000u);
+  for (std::size_t threads : {2u, 3u}) {
+    auto many = input;
+    MixtureReducer<4> parallel;
+    parallel.reduce(many, params, 0, 2, threads);
+    expect_same(one, many);
+    auto capped_one = input, capped_many = input;
+    serial.cap(capped_one, 10000, 1);
+    parallel.cap(capped_many, 10000, threads);
+    expect_same(capped_one, capped_many);
+  }
+}
+
 }  // namespace
 }  // namespace imfphd

@@ -11,6 +11,7 @@
 
 #include "imfphd/filters/gm_component.hpp"
 #include "imfphd/filters/parallel_for.hpp"
+#include "imfphd/filters/parallel_sort.hpp"
 #include "imfphd/models/filter_parameters.hpp"
 #include "imfphd/spatial/grid_index.hpp"
 
@@ -30,16 +31,6 @@ struct WeightRank {
     return a.w > b.w || (a.w == b.w && a.index < b.index);
   }
 };
-
-template <int NX>
-void weight_order(const std::vector<GmComponent<NX>>& components, std::vector<WeightRank>& order) {
-  order.resize(components.size());
-  for (std::size_t i = 0; i < components.size(); ++i) {
-    const double w = components[i].w;
-    order[i] = {w == w ? w : -std::numeric_limits<double>::infinity(), static_cast<std::uint32_t>(i)};
-  }
-  std::sort(order.begin(), order.end());
-}
 
 // Moment-matched merge of the components at `members` (the first is the heaviest, whose label
 // is kept). Per-model moments are merged too when the components carry them (section 3, step 6).
@@ -143,7 +134,7 @@ class MixtureReducer {
   void merge(std::vector<Component>& in, double U, int axis0, int axis1, std::vector<Component>& out,
              std::size_t threads = 1) {
     out.clear();
-    weight_order(in, order_);
+    rank_by_weight(in, in.size(), threads);
     if (in.empty() || axis0 < 0 || !(U < std::numeric_limits<double>::infinity())) {
       merge_every_pair(in, U, out);
       return;
@@ -157,19 +148,22 @@ class MixtureReducer {
 
   // Keeps the J_max heaviest (ties by position) in descending weight order and rescales them so
   // the total mass is unchanged (as Vo's code does).
-  void cap(std::vector<Component>& components, std::size_t J_max) {
+  void cap(std::vector<Component>& components, std::size_t J_max, std::size_t threads = 1) {
     if (components.size() <= J_max) return;
     double before = 0.0;
     for (const auto& c : components) before += c.w;
-    weight_order_partial(components, J_max);
-    kept_.clear();
+    rank_by_weight(components, J_max, threads);
     double after = 0.0;
-    for (std::size_t a = 0; a < J_max; ++a) {
-      kept_.push_back(std::move(components[order_[a].index]));
-      after += kept_.back().w;
-    }
-    if (after > 0.0)
-      for (auto& c : kept_) c.w *= before / after;
+    for (std::size_t a = 0; a < J_max; ++a) after += components[order_[a].index].w;
+    const double scale = after > 0.0 ? before / after : 1.0;
+    kept_.resize(J_max);
+    parallel_chunks(J_max, chunk_plan(J_max, threads, kMinPerChunk),
+                    [&](std::size_t, std::size_t first, std::size_t last) {
+                      for (std::size_t a = first; a < last; ++a) {
+                        kept_[a] = std::move(components[order_[a].index]);
+                        if (after > 0.0) kept_[a].w *= scale;
+                      }
+                    });
     components.swap(kept_);
   }
 
@@ -179,7 +173,7 @@ class MixtureReducer {
     prune(components, params.prune_threshold);
     merge(components, params.merge_threshold, axis0, axis1, merged_, threads);
     components.swap(merged_);
-    cap(components, params.max_components);
+    cap(components, params.max_components, threads);
   }
 
  private:
@@ -398,16 +392,23 @@ class MixtureReducer {
     }
   }
 
-  void weight_order_partial(const std::vector<Component>& components, std::size_t count) {
-    order_.resize(components.size());
-    for (std::size_t i = 0; i < components.size(); ++i) {
+  // order_[0, count): the `count` heaviest components, heaviest first, ties by position (NaN
+  // weights count as -inf). The order is total, so the parallel sort gives std::sort's result.
+  void rank_by_weight(const std::vector<Component>& components, std::size_t count, std::size_t threads) {
+    const std::size_t n = components.size();
+    order_.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
       const double w = components[i].w;
       order_[i] = {w == w ? w : -std::numeric_limits<double>::infinity(), static_cast<std::uint32_t>(i)};
     }
-    std::partial_sort(order_.begin(), order_.begin() + static_cast<std::ptrdiff_t>(count), order_.end());
+    if (count < n) {
+      std::nth_element(order_.begin(), order_.begin() + static_cast<std::ptrdiff_t>(count), order_.end());
+      order_.resize(count);
+    }
+    parallel_sort(order_, threads, order_scratch_);
   }
 
-  std::vector<WeightRank> order_;
+  std::vector<WeightRank> order_, order_scratch_;
   std::vector<std::uint32_t> rank_, members_, slot_rank_, slot_of_rank_, admitted_, admitted_count_;
   std::vector<std::size_t> head_begin_, admitted_begin_;
   std::vector<std::vector<std::uint32_t>> admitted_parts_, member_index_;
