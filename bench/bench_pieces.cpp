@@ -88,14 +88,17 @@ void BM_GateBruteForce(benchmark::State& state) {
 }
 BENCHMARK(BM_GateBruteForce)->Unit(benchmark::kMicrosecond);
 
+// The argument is the thread count: 1 runs the head loop, 2 the three-pass merge (forced here:
+// at this size the reducer would keep the head loop).
 void BM_MergeBucketed(benchmark::State& state) {
   const auto& p = pieces();
+  const auto threads = static_cast<std::size_t>(state.range(0));
   for (auto _ : state)
     benchmark::DoNotOptimize(merge_bucketed(p.updated, p.model.reduction.merge_threshold,
-                                            p.model.merge_axes[0], p.model.merge_axes[1]));
+                                            p.model.merge_axes[0], p.model.merge_axes[1], threads, 0));
   state.counters["components"] = static_cast<double>(p.updated.size());
 }
-BENCHMARK(BM_MergeBucketed)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_MergeBucketed)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMicrosecond);
 
 void BM_MergeBruteForce(benchmark::State& state) {
   const auto& p = pieces();

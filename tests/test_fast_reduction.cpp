@@ -81,7 +81,7 @@ TEST(FastReduction, BucketedMergeHandlesLargeThresholdAndEmptyInput) {
   EXPECT_TRUE(merge_bucketed(std::vector<GmComponent<4>>{}, 4.0, 0, 2).empty());
 }
 
-// Large enough (over 2,048 components) for the three-pass merge that several threads use.
+// Over 2,048 components, and the three-pass merge forced (parallel_merge_from = 0).
 TEST(FastReduction, MergeOnSeveralThreadsEqualsBruteForceMerge) {
   Rng rng(21);
   for (bool with_models : {false, true}) {
@@ -89,8 +89,8 @@ TEST(FastReduction, MergeOnSeveralThreadsEqualsBruteForceMerge) {
     const auto oracle = merge_brute_force(components, 4.0);
     ASSERT_LT(oracle.size(), components.size() * 3 / 4);
     for (std::size_t threads : {2, 3, 8}) {
-      expect_same(oracle, merge_bucketed(components, 4.0, 0, 2, threads));
-      expect_same(oracle, merge_bucketed(components, 4.0, 2, -1, threads));
+      expect_same(oracle, merge_bucketed(components, 4.0, 0, 2, threads, 0));
+      expect_same(oracle, merge_bucketed(components, 4.0, 2, -1, threads, 0));
     }
   }
 }
@@ -106,10 +106,12 @@ TEST(FastReduction, MergeOnSeveralThreadsStaysExactOnDegenerateComponents) {
   components[40].P = -components[40].P;
   components[50] = components[51];
   const auto oracle = merge_brute_force(components, 4.0);
-  for (std::size_t threads : {1, 2, 4}) expect_same(oracle, merge_bucketed(components, 4.0, 0, 2, threads));
+  for (std::size_t threads : {1, 2, 4})
+    expect_same(oracle, merge_bucketed(components, 4.0, 0, 2, threads, 0));
   components[10].P(0, 0) = std::numeric_limits<double>::quiet_NaN();
   const auto oracle_nan = merge_brute_force(components, 4.0);
-  for (std::size_t threads : {1, 2}) expect_same(oracle_nan, merge_bucketed(components, 4.0, 0, 2, threads));
+  for (std::size_t threads : {1, 2})
+    expect_same(oracle_nan, merge_bucketed(components, 4.0, 0, 2, threads, 0));
 }
 
 TEST(FastReduction, ReduceBucketedEqualsReduceBruteForce) {
@@ -139,7 +141,7 @@ TEST(FastReduction, ReduceOnSeveralThreadsEqualsOneThread) {
   ASSERT_EQ(one.size(), 4000u);
   for (std::size_t threads : {2u, 3u}) {
     auto many = input;
-    MixtureReducer<4> parallel;
+    MixtureReducer<4> parallel(0);  // the three-pass merge at any size
     parallel.reduce(many, params, 0, 2, threads);
     expect_same(one, many);
     auto capped_one = input, capped_many = input;

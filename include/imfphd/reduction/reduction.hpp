@@ -122,6 +122,13 @@ class MixtureReducer {
  public:
   using Component = GmComponent<NX>;
 
+  // Below this many components the three-pass merge is slower on 2 threads than the head loop
+  // on one (measured: 2,500 and 10,000 components slower, 47,000 faster), so they get the loop.
+  static constexpr std::size_t kDefaultParallelMergeFrom = 32768;
+
+  explicit MixtureReducer(std::size_t parallel_merge_from = kDefaultParallelMergeFrom)
+      : parallel_merge_from_(parallel_merge_from) {}
+
   // Greedy merge, heaviest first (ALGORITHMS.md section 2), consuming `in` (its contents are left
   // unspecified) and writing the merged components to `out` in head order.
   //
@@ -140,7 +147,7 @@ class MixtureReducer {
       return;
     }
     index(in, axis0, axis1);
-    if (chunk_plan(in.size(), threads, kMinPerChunk).threads > 1)
+    if (in.size() >= parallel_merge_from_ && chunk_plan(in.size(), threads, kMinPerChunk).threads > 1)
       merge_in_passes(in, U, axis0, axis1, out, threads);
     else
       merge_by_heads(in, U, axis0, axis1, out);
@@ -408,6 +415,7 @@ class MixtureReducer {
     parallel_sort(order_, threads, order_scratch_);
   }
 
+  std::size_t parallel_merge_from_;
   std::vector<WeightRank> order_, order_scratch_;
   std::vector<std::uint32_t> rank_, members_, slot_rank_, slot_of_rank_, admitted_, admitted_count_;
   std::vector<std::size_t> head_begin_, admitted_begin_;
@@ -431,9 +439,10 @@ std::vector<GmComponent<NX>> merge_brute_force(std::vector<GmComponent<NX>> comp
 // The greedy merge of merge_brute_force with each head's candidates looked up in a grid over
 // the state axes axis0 and axis1 (axis1 < 0: one axis): the same result in about J log J.
 template <int NX>
-std::vector<GmComponent<NX>> merge_bucketed(std::vector<GmComponent<NX>> components, double U, int axis0,
-                                            int axis1, std::size_t threads = 1) {
-  MixtureReducer<NX> reducer;
+std::vector<GmComponent<NX>> merge_bucketed(
+    std::vector<GmComponent<NX>> components, double U, int axis0, int axis1, std::size_t threads = 1,
+    std::size_t parallel_merge_from = MixtureReducer<NX>::kDefaultParallelMergeFrom) {
+  MixtureReducer<NX> reducer(parallel_merge_from);
   std::vector<GmComponent<NX>> out;
   reducer.merge(components, U, axis0, axis1, out, threads);
   return out;
