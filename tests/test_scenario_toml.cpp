@@ -496,6 +496,35 @@ TEST(ScenarioToml, NonAsciiOutsideStringsIsAPositionedError) {
   EXPECT_EQ(parse_scenario_toml(text, "ok.toml").name, "p\xc3\xa4per");
 }
 
+// A quote inside a bare token opens no string for toml++, which reads on through the token; the
+// non-ASCII after it is rejected like any other outside a string (the kept fuzz input
+// toml_unreachable_non_ascii_after_quote_in_token). Quoted keys and array items still open strings.
+TEST(ScenarioToml, QuoteInsideATokenOpensNoString) {
+  struct Case {
+    std::string text;
+    std::size_t column;
+  };
+  for (const Case& c : {Case{"se=0xTargetx\"\xEF\xBB\xB7\n", 14}, Case{"a = 0xZ\"\xC3\xA9\"\n", 9}}) {
+    try {
+      (void)parse_scenario_toml(c.text, "q.toml");
+      ADD_FAILURE() << "accepted: " << c.text;
+    } catch (const ParseError& e) {
+      EXPECT_NE(std::string(e.what()).find("non-ASCII"), std::string::npos) << e.what();
+      EXPECT_EQ(e.where().line, 1u) << e.what();
+      EXPECT_EQ(e.where().column, c.column) << e.what();
+    }
+  }
+  std::string text = scenario_to_toml(paper_scenario());
+  text.replace(text.find("name = \"paper\""), 14, "\"name\" = \"p\xc3\xa4per\"");
+  text += "\n[extra]\nlist = [ \"\xc3\xa9\", '\xc3\xbc' ]\ninline = { \"k\xc3\xa9\" = \"\xc3\xa9\" }\n";
+  try {
+    EXPECT_EQ(parse_scenario_toml(text, "ok.toml").name, "p\xc3\xa4per");
+  } catch (const ParseError& e) {
+    // An unknown table may be refused, but not for its non-ASCII strings.
+    EXPECT_EQ(std::string(e.what()).find("non-ASCII"), std::string::npos) << e.what();
+  }
+}
+
 // TOML allows no raw control character but tab; toml++ could end a string with one in it where
 // the non-ASCII scan did not (the kept fuzz input toml_unreachable_control_char_in_string).
 TEST(ScenarioToml, ControlCharacterIsAPositionedError) {

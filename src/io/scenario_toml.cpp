@@ -633,10 +633,20 @@ void reject_non_ascii_outside_strings(std::string_view text, const std::string& 
                        std::string("control character ") + code + " (write it as an escape inside a string)");
     }
   }
+  // A quote opens a string only where a key or value can start (line start, or after = [ , { .).
+  // A quote inside a bare token such as `0xZ"` opens nothing for toml++, which reads on through
+  // the token, so what follows it is checked like any other text.
+  char last = '\n';  // the last character outside strings, spaces and tabs on this line
+  const auto opens_here = [&] {
+    return last == '\n' || std::string_view("=[,{.").find(last) != std::string_view::npos;
+  };
   while (i < text.size()) {
     const char c = text[i];
+    const bool quote = c == '"' || c == '\'';
     if (c == '#') {
       while (i < text.size() && text[i] != '\n') ++i;
+    } else if (quote && !opens_here()) {
+      ++i;
     } else if (text.substr(i, 3) == "\"\"\"") {
       skip_string("\"\"\"", true);
     } else if (text.substr(i, 3) == "'''") {
@@ -648,11 +658,14 @@ void reject_non_ascii_outside_strings(std::string_view text, const std::string& 
     } else if (c == '\n') {
       ++line;
       line_start = ++i;
+      last = '\n';
     } else if (static_cast<unsigned char>(c) >= 0x80) {
       fail(i);
     } else {
+      if (c != ' ' && c != '\t') last = c;
       ++i;
     }
+    if (quote) last = c;  // after a string, or a quote inside a token
   }
 }
 }  // namespace
