@@ -212,28 +212,35 @@ class MixtureReducer {
   void merge_by_heads(std::vector<Component>& in, double U, int axis0, int axis1,
                       std::vector<Component>& out) {
     const std::size_t J = in.size();
-    used_.assign(J, 0);  // by rank
+    const auto& items = grid_.items();
+    used_.assign(J, 0);  // by slot, so a box's flags lie together
+    for (auto& staged : staged_) staged.valid = false;
+    std::optional<MergeGate<NX>> gate;
     for (std::size_t a = 0; a < J; ++a) {
-      // Heads come in weight order, scattered in memory: fetch a later one's data ahead of time.
-      if (a + kPrefetchAhead < J) prefetch_rank(in, a + kPrefetchAhead);
-      if (used_[a]) continue;
-      used_[a] = 1;
-      const std::uint32_t j = order_[a].index;
+      prefetch_ahead(in, a, U, axis0, axis1);
       const std::size_t k = slot_of_rank_[a];
-      const MergeGate<NX> gate(in[j], U);
-      members_.clear();
-      visit_box(in[j], slot_x_[k], slot_y_[k], U, axis0, axis1, [&](std::size_t k2, std::uint32_t r2) {
-        if (used_[r2] || !gate.admits_mean(slot_mean(k2))) return;
-        used_[r2] = 1;
-        members_.push_back(r2);
+      if (used_[k]) continue;
+      used_[k] = 1;
+      const std::uint32_t j = order_[a].index;
+      gate.reset();  // formed only when the box holds an unmerged component besides the head
+      admitted_slots_.clear();
+      visit_box(in[j], k, U, axis0, axis1, [&](std::size_t k2) {
+        if (used_[k2]) return;
+        if (!gate) gate.emplace(in[j], U);
+        if (!gate->admits_mean(slot_mean(k2))) return;
+        used_[k2] = 1;
+        admitted_slots_.push_back(std::uint64_t{slot_rank_[k2]} << 32 | k2);
       });
-      if (members_.empty()) {
+      if (admitted_slots_.empty()) {
         out.push_back(std::move(in[j]));  // a lone head is its own merge, without round-off
         continue;
       }
-      std::sort(members_.begin(), members_.end());
-      for (auto& r : members_) r = order_[r].index;
-      members_.insert(members_.begin(), j);
+      // Sorted by rank, the high half; the slot, the low half, gives the index from the grid's
+      // items, which lie near the box (order_ by rank would be a far read per member).
+      std::sort(admitted_slots_.begin(), admitted_slots_.end());
+      members_.assign(1, j);
+      for (const std::uint64_t rank_slot : admitted_slots_)
+        members_.push_back(items[rank_slot & 0xffffffffu]);
       out.push_back(merge_members(in, members_));
     }
   }
@@ -308,7 +315,8 @@ class MixtureReducer {
         const std::uint32_t r = slot_rank_[k];
         const std::size_t before = part.size();
         gate.reset();  // formed only for a component with a lighter candidate in its box
-        visit_box(head, slot_x_[k], slot_y_[k], U, axis0, axis1, [&](std::size_t k2, std::uint32_t r2) {
+        visit_box(head, k, U, axis0, axis1, [&](std::size_t k2) {
+          const std::uint32_t r2 = slot_rank_[k2];
           if (r2 <= r) return;
           if (!gate) gate.emplace(head, U);
           if (gate->admits_mean(slot_mean(k2))) part.push_back(r2);
@@ -327,24 +335,96 @@ class MixtureReducer {
     });
   }
 
-  // Calls f(slot, rank) for every component whose axis coordinates lie in the box of half-widths
-  // sqrt(U P_aa) around the head's, the head itself included. The box test is implied by the
-  // gate's and cheaper.
-  template <class F>
-  void visit_box(const Component& head, double c0, double c1, double U, int axis0, int axis1, F&& f) const {
+  // The box of half-widths sqrt(U P_aa) (widened by a relative 1e-6 against round-off) around
+  // the head in slot k, on the indexed axes, and the grid cells it meets.
+  struct Box {
+    double c0, c1, h0, h1;
+    GridIndex::CellRange cells;
+  };
+  Box box_of(const Component& head, std::size_t k, double U, int axis0, int axis1) const {
     const auto half_width = [U](const StateCovariance<NX>& P, int axis) {
       const double h = std::sqrt(U * P(axis, axis)) * (1.0 + 1e-6);
       return h >= 0.0 ? h : std::numeric_limits<double>::infinity();
     };
-    const double h0 = half_width(head.P, axis0), h1 = axis1 >= 0 ? half_width(head.P, axis1) : 0.0;
-    grid_.visit_slots(c0 - h0, c0 + h0, c1 - h1, c1 + h1, [&](std::size_t k) {
-      if (std::abs(slot_x_[k] - c0) <= h0 && std::abs(slot_y_[k] - c1) <= h1) f(k, slot_rank_[k]);
+    Box b;
+    b.c0 = slot_coordinate(k, axis0);
+    b.h0 = half_width(head.P, axis0);
+    b.c1 = axis1 >= 0 ? slot_coordinate(k, axis1) : 0.0;
+    b.h1 = axis1 >= 0 ? half_width(head.P, axis1) : 0.0;
+    b.cells = grid_.cells_meeting(b.c0 - b.h0, b.c0 + b.h0, b.c1 - b.h1, b.c1 + b.h1);
+    return b;
+  }
+
+  // Calls f(slot) for every component whose axis coordinates lie in the box of the head in slot
+  // k, the head itself included. The box test is implied by the gate's and cheaper.
+  template <class F>
+  void visit_box(const Component& head, std::size_t k, double U, int axis0, int axis1, F&& f) const {
+    const Box b = box_of(head, k, U, axis0, axis1);
+    grid_.for_each_row(b.cells, [&](std::size_t begin, std::size_t end) {
+      for (std::size_t k2 = begin; k2 < end; ++k2) {
+        if (!(std::abs(slot_coordinate(k2, axis0) - b.c0) <= b.h0)) continue;
+        if (axis1 >= 0 && !(std::abs(slot_coordinate(k2, axis1) - b.c1) <= b.h1)) continue;
+        f(k2);
+      }
     });
   }
 
-  Eigen::Map<const StateVector<NX>> slot_mean(std::size_t k) const {
-    return {slot_mean_.data() + k * nx_, static_cast<Eigen::Index>(nx_)};
+  std::size_t stride() const { return NX == Eigen::Dynamic ? nx_ : static_cast<std::size_t>(NX); }
+  double slot_coordinate(std::size_t k, int axis) const {
+    return slot_mean_[k * stride() + static_cast<std::size_t>(axis)];
   }
+  Eigen::Map<const StateVector<NX>> slot_mean(std::size_t k) const {
+    return {slot_mean_.data() + k * stride(), static_cast<Eigen::Index>(nx_)};
+  }
+
+  // The head loop visits ranks in weight order, scattered in memory, and would wait on every
+  // load. So it fetches in three stages ahead of itself: a later head's component and slot; the
+  // grid row starts of its box; the slots of those rows. Heads found merged by then are skipped.
+  static constexpr std::size_t kFetchComponentAhead = 24;
+  static constexpr std::size_t kFetchRowsAhead = 12;
+  static constexpr std::size_t kFetchSlotsAhead = 4;
+  void prefetch_ahead(const std::vector<Component>& in, std::size_t a, double U, int axis0, int axis1) {
+#if defined(__GNUC__) || defined(__clang__)
+    const std::size_t J = in.size();
+    if (a + kFetchComponentAhead < J) {
+      const std::size_t b = a + kFetchComponentAhead;
+      prefetch(in[order_[b].index]);
+      const std::size_t k = slot_of_rank_[b];
+      __builtin_prefetch(slot_mean_.data() + k * stride());
+      __builtin_prefetch(used_.data() + k);
+    }
+    if (a + kFetchRowsAhead < J) {
+      const std::size_t b = a + kFetchRowsAhead;
+      const std::size_t k = slot_of_rank_[b];
+      auto& staged = staged_[b % kStages];
+      staged.valid = !used_[k];
+      if (staged.valid) {
+        staged.cells = box_of(in[order_[b].index], k, U, axis0, axis1).cells;
+        grid_.prefetch_rows(staged.cells);
+      }
+    }
+    if (a + kFetchSlotsAhead < J) {
+      const auto& staged = staged_[(a + kFetchSlotsAhead) % kStages];
+      if (staged.valid)
+        grid_.for_each_row(staged.cells, [&](std::size_t begin, std::size_t end) {
+          const double* first = slot_mean_.data() + begin * stride();
+          const double* last = slot_mean_.data() + end * stride();
+          if (end == begin) return;
+          for (const double* p = first; p < last; p += 8) __builtin_prefetch(p);
+          __builtin_prefetch(last - 1);
+          __builtin_prefetch(used_.data() + begin);
+        });
+    }
+#else
+    (void)in, (void)a, (void)U, (void)axis0, (void)axis1;
+#endif
+  }
+  struct StagedBox {
+    bool valid = false;
+    GridIndex::CellRange cells;
+  };
+  static constexpr std::size_t kStages = 16;  // > kFetchRowsAhead - kFetchSlotsAhead
+  StagedBox staged_[kStages];
 
   static constexpr std::size_t kPrefetchAhead = 8;
   static constexpr std::size_t kMinPerChunk = 1024;
@@ -358,19 +438,8 @@ class MixtureReducer {
 #endif
   }
 
-  // The data a head of rank a reads first: its component and its slot's coordinates and mean.
-  void prefetch_rank(const std::vector<Component>& in, std::size_t a) const {
-    prefetch(in[order_[a].index]);
-#if defined(__GNUC__) || defined(__clang__)
-    const std::size_t k = slot_of_rank_[a];
-    __builtin_prefetch(slot_x_.data() + k);
-    __builtin_prefetch(slot_y_.data() + k);
-    __builtin_prefetch(slot_mean_.data() + k * nx_);
-#endif
-  }
-
-  // The grid over the components' positions on the two axes, and each component's rank, axis
-  // coordinates and mean stored in the grid's cell order, so a box search reads memory in order.
+  // The grid over the components' positions on the two axes, and each component's rank and mean
+  // stored in the grid's cell order, so a box search reads memory in order.
   void index(const std::vector<Component>& in, int axis0, int axis1) {
     const std::size_t J = in.size();
     nx_ = static_cast<std::size_t>(in.front().m.size());
@@ -385,16 +454,12 @@ class MixtureReducer {
     for (std::size_t a = 0; a < J; ++a) rank_[order_[a].index] = static_cast<std::uint32_t>(a);
     const auto& items = grid_.items();
     slot_rank_.resize(J);
-    slot_x_.resize(J);
-    slot_y_.resize(J);
     slot_mean_.resize(J * nx_);
     slot_of_rank_.resize(J);
     for (std::size_t k = 0; k < J; ++k) {
       const std::uint32_t i = items[k];
       slot_rank_[k] = rank_[i];
       slot_of_rank_[rank_[i]] = static_cast<std::uint32_t>(k);
-      slot_x_[k] = x_[i];
-      slot_y_[k] = axis1 >= 0 ? y_[i] : 0.0;
       for (std::size_t e = 0; e < nx_; ++e) slot_mean_[k * nx_ + e] = in[i].m[static_cast<Eigen::Index>(e)];
     }
   }
@@ -419,8 +484,9 @@ class MixtureReducer {
   std::vector<WeightRank> order_, order_scratch_;
   std::vector<std::uint32_t> rank_, members_, slot_rank_, slot_of_rank_, admitted_, admitted_count_;
   std::vector<std::size_t> head_begin_, admitted_begin_;
+  std::vector<std::uint64_t> admitted_slots_;
   std::vector<std::vector<std::uint32_t>> admitted_parts_, member_index_;
-  std::vector<double> x_, y_, slot_x_, slot_y_, slot_mean_;
+  std::vector<double> x_, y_, slot_mean_;
   std::size_t nx_ = 0;
   std::vector<unsigned char> used_;
   GridIndex grid_;

@@ -73,18 +73,53 @@ class GridIndex {
   // As visit, but calls f(slot) with the point's position in items().
   template <class F>
   void visit_slots(double x0, double x1, double y0, double y1, F&& f) const {
-    if (n_ == 0 || !(x0 <= x1)) return;
-    const std::size_t cx0 = clamp_axis(x0, 0), cx1 = clamp_axis(x1, 0);
-    std::size_t cy0 = 0, cy1 = 0;
+    for_each_row(cells_meeting(x0, x1, y0, y1), [&](std::size_t begin, std::size_t end) {
+      for (std::size_t p = begin; p < end; ++p) f(p);
+    });
+  }
+
+  // The cells that meet a box: columns cx0..cx1 of rows cy0..cy1 (none if `empty`).
+  struct CellRange {
+    std::size_t cx0 = 0, cx1 = 0, cy0 = 0, cy1 = 0;
+    bool empty = true;
+  };
+  CellRange cells_meeting(double x0, double x1, double y0, double y1) const {
+    CellRange r;
+    if (n_ == 0 || !(x0 <= x1)) return r;
+    r.cx0 = clamp_axis(x0, 0);
+    r.cx1 = clamp_axis(x1, 0);
     if (two_d_) {
-      if (!(y0 <= y1)) return;
-      cy0 = clamp_axis(y0, 1);
-      cy1 = clamp_axis(y1, 1);
+      if (!(y0 <= y1)) return r;
+      r.cy0 = clamp_axis(y0, 1);
+      r.cy1 = clamp_axis(y1, 1);
     }
-    for (std::size_t cy = cy0; cy <= cy1; ++cy) {
+    r.empty = false;
+    return r;
+  }
+
+  // Calls f(begin, end) with the slots of every row of the range: the cells of a row are
+  // consecutive in items(), so each row is one run of slots.
+  template <class F>
+  void for_each_row(const CellRange& r, F&& f) const {
+    if (r.empty) return;
+    for (std::size_t cy = r.cy0; cy <= r.cy1; ++cy) {
       const std::size_t row = cy * cells_[0];
-      for (std::size_t p = start_[row + cx0]; p < start_[row + cx1 + 1]; ++p) f(p);
+      f(std::size_t{start_[row + r.cx0]}, std::size_t{start_[row + r.cx1 + 1]});
     }
+  }
+
+  // Asks the cache for the row starts of a range, so that a later for_each_row does not wait.
+  void prefetch_rows(const CellRange& r) const {
+#if defined(__GNUC__) || defined(__clang__)
+    if (r.empty) return;
+    for (std::size_t cy = r.cy0; cy <= r.cy1; ++cy) {
+      const std::size_t row = cy * cells_[0];
+      __builtin_prefetch(start_.data() + row + r.cx0);
+      __builtin_prefetch(start_.data() + row + r.cx1 + 1);
+    }
+#else
+    (void)r;
+#endif
   }
 
  private:
@@ -103,7 +138,7 @@ class GridIndex {
   double lo_[2] = {0.0, 0.0};
   double inv_cell_ = 1.0;
   std::size_t cells_[2] = {1, 1};
-  std::vector<std::size_t> start_, fill_;
+  std::vector<std::uint32_t> start_, fill_;  // 32 bits, like items_: half the cache lines of size_t
   std::vector<std::uint32_t> cell_of_, items_;
 };
 
