@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <limits>
 #include <optional>
+#include <span>
 #include <vector>
 
 #include "imfphd/filters/gm_component.hpp"
@@ -36,7 +37,7 @@ struct WeightRank {
 // is kept). Per-model moments are merged too when the components carry them (section 3, step 6).
 template <int NX, class Index>
 GmComponent<NX> merge_members(const std::vector<GmComponent<NX>>& components,
-                              const std::vector<Index>& members) {
+                              std::span<const Index> members) {
   const GmComponent<NX>& head = components[members.front()];
   GmComponent<NX> out;
   out.label = head.label;
@@ -84,6 +85,12 @@ GmComponent<NX> merge_members(const std::vector<GmComponent<NX>>& components,
     }
   }
   return out;
+}
+
+template <int NX, class Index>
+GmComponent<NX> merge_members(const std::vector<GmComponent<NX>>& components,
+                              const std::vector<Index>& members) {
+  return merge_members<NX, Index>(components, std::span<const Index>(members));
 }
 
 // Squared Mahalanobis distance test (m_i - m_j)' P_j^-1 (m_i - m_j) <= U with P_j^-1 formed once
@@ -208,12 +215,15 @@ class MixtureReducer {
 
   // The greedy merge on one thread: each head searches its box for the components not yet
   // merged. The candidates are tested in any order but collected as ranks and sorted, so the
-  // members reach merge_members in the heaviest-first order, as in merge_every_pair.
+  // members reach merge_members in the heaviest-first order, as in merge_every_pair. The
+  // moments are matched afterwards, in emit_heads, where the members can be fetched ahead.
   void merge_by_heads(std::vector<Component>& in, double U, int axis0, int axis1,
                       std::vector<Component>& out) {
     const std::size_t J = in.size();
     const auto& items = grid_.items();
     used_.assign(J, 0);  // by slot, so a box's flags lie together
+    members_.clear();
+    head_begin_.clear();
     for (auto& staged : staged_) staged.valid = false;
     std::optional<MergeGate<NX>> gate;
     for (std::size_t a = 0; a < J; ++a) {
@@ -231,18 +241,38 @@ class MixtureReducer {
         used_[k2] = 1;
         admitted_slots_.push_back(std::uint64_t{slot_rank_[k2]} << 32 | k2);
       });
-      if (admitted_slots_.empty()) {
-        out.push_back(std::move(in[j]));  // a lone head is its own merge, without round-off
-        continue;
-      }
       // Sorted by rank, the high half; the slot, the low half, gives the index from the grid's
       // items, which lie near the box (order_ by rank would be a far read per member).
       std::sort(admitted_slots_.begin(), admitted_slots_.end());
-      members_.assign(1, j);
+      head_begin_.push_back(members_.size());
+      members_.push_back(j);
       for (const std::uint64_t rank_slot : admitted_slots_)
         members_.push_back(items[rank_slot & 0xffffffffu]);
-      out.push_back(merge_members(in, members_));
     }
+    head_begin_.push_back(members_.size());
+    emit_heads(in, out, 1);
+  }
+
+  // The merged component of every head, in head order: head h's members are the indices
+  // members_[head_begin_[h] .. head_begin_[h + 1]), the head first, then in weight order. They
+  // lie scattered in memory, so a later head's are fetched ahead.
+  void emit_heads(std::vector<Component>& in, std::vector<Component>& out, std::size_t threads) {
+    const std::size_t H = head_begin_.size() - 1;
+    out.resize(H);
+    parallel_chunks(
+        H, chunk_plan(H, threads, kMinPerChunk), [&](std::size_t, std::size_t first, std::size_t last) {
+          for (std::size_t h = first; h < last; ++h) {
+            if (h + kPrefetchAhead < last)
+              for (std::size_t p = head_begin_[h + kPrefetchAhead]; p < head_begin_[h + kPrefetchAhead + 1];
+                   ++p)
+                prefetch(in[members_[p]]);
+            const std::size_t b = head_begin_[h], e = head_begin_[h + 1];
+            if (e - b == 1)
+              out[h] = std::move(in[members_[b]]);  // a lone head is its own merge, without round-off
+            else
+              out[h] = merge_members(in, std::span<const std::uint32_t>(members_.data() + b, e - b));
+          }
+        });
   }
 
   // The same merge in three passes, so that the costly parts run in memory order and in
@@ -267,34 +297,17 @@ class MixtureReducer {
     for (std::size_t a = 0; a < J; ++a) {
       if (used_[a]) continue;
       head_begin_.push_back(members_.size());
-      members_.push_back(static_cast<std::uint32_t>(a));
+      members_.push_back(order_[a].index);
       const std::size_t k = slot_of_rank_[a];
       for (std::size_t p = admitted_begin_[k]; p < admitted_begin_[k + 1]; ++p) {
         const std::uint32_t r = admitted_[p];
         if (used_[r]) continue;
         used_[r] = 1;
-        members_.push_back(r);
+        members_.push_back(order_[r].index);
       }
     }
-    const std::size_t H = head_begin_.size();
     head_begin_.push_back(members_.size());
-
-    out.resize(H);
-    const ChunkPlan plan = chunk_plan(H, threads, kMinPerChunk);
-    member_index_.resize(plan.chunks);
-    parallel_chunks(H, plan, [&](std::size_t c, std::size_t first, std::size_t last) {
-      auto& index = member_index_[c];
-      for (std::size_t h = first; h < last; ++h) {
-        const std::size_t b = head_begin_[h], e = head_begin_[h + 1];
-        if (e - b == 1) {
-          out[h] = std::move(in[order_[members_[b]].index]);  // a lone head, without round-off
-          continue;
-        }
-        index.clear();
-        for (std::size_t p = b; p < e; ++p) index.push_back(order_[members_[p]].index);
-        out[h] = merge_members(in, index);
-      }
-    });
+    emit_heads(in, out, threads);
   }
 
   // Pass 1 of merge_in_passes: admitted_[admitted_begin_[k] .. admitted_begin_[k + 1]) are the ranks,
@@ -485,7 +498,7 @@ class MixtureReducer {
   std::vector<std::uint32_t> rank_, members_, slot_rank_, slot_of_rank_, admitted_, admitted_count_;
   std::vector<std::size_t> head_begin_, admitted_begin_;
   std::vector<std::uint64_t> admitted_slots_;
-  std::vector<std::vector<std::uint32_t>> admitted_parts_, member_index_;
+  std::vector<std::vector<std::uint32_t>> admitted_parts_;
   std::vector<double> x_, y_, slot_mean_;
   std::size_t nx_ = 0;
   std::vector<unsigned char> used_;
