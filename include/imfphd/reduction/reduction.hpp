@@ -99,14 +99,16 @@ GmComponent<NX> merge_members(const std::vector<GmComponent<NX>>& components,
 template <int NX>
 class MergeGate {
  public:
-  MergeGate(const GmComponent<NX>& head, double U) : m_(head.m), U_(U) {
-    const Eigen::LLT<StateCovariance<NX>> llt(head.P);
+  MergeGate(const GmComponent<NX>& head, double U) : MergeGate(head.m, head.P, U) {}
+  template <class Mean, class Covariance>
+  MergeGate(const Mean& m, const Covariance& P, double U) : m_(m), U_(U) {
+    const Eigen::LLT<StateCovariance<NX>> llt(P);
     ok_ = llt.info() == Eigen::Success;
     if (!ok_) return;
     if constexpr (NX != Eigen::Dynamic && NX <= 4)
-      P_inv_ = head.P.inverse();
+      P_inv_ = StateCovariance<NX>(P).inverse();
     else
-      P_inv_ = llt.solve(StateCovariance<NX>::Identity(head.P.rows(), head.P.cols()));
+      P_inv_ = llt.solve(StateCovariance<NX>::Identity(P.rows(), P.cols()));
     ok_ = P_inv_.allFinite();
   }
   bool admits(const GmComponent<NX>& c) const { return admits_mean(c.m); }
@@ -234,9 +236,9 @@ class MixtureReducer {
       const std::uint32_t j = order_[a].index;
       gate.reset();  // formed only when the box holds an unmerged component besides the head
       admitted_slots_.clear();
-      visit_box(in[j], k, U, axis0, axis1, [&](std::size_t k2) {
-        if (used_[k2]) return;
-        if (!gate) gate.emplace(in[j], U);
+      const auto unmerged = [this](std::size_t k2) { return used_[k2] == 0; };
+      visit_box(k, U, axis0, axis1, unmerged, [&](std::size_t k2) {
+        if (!gate) gate.emplace(slot_mean(k), slot_cov(k), U);
         if (!gate->admits_mean(slot_mean(k2))) return;
         used_[k2] = 1;
         admitted_slots_.push_back(std::uint64_t{slot_rank_[k2]} << 32 | k2);
@@ -314,7 +316,6 @@ class MixtureReducer {
   // ascending, of the lighter components the gate of the component in slot k admits.
   void list_admitted(const std::vector<Component>& in, double U, int axis0, int axis1, std::size_t threads) {
     const std::size_t J = in.size();
-    const auto& items = grid_.items();
     const ChunkPlan plan = chunk_plan(J, threads, kMinPerChunk);
     admitted_parts_.resize(plan.chunks);
     admitted_count_.resize(J);
@@ -323,15 +324,13 @@ class MixtureReducer {
       part.clear();
       std::optional<MergeGate<NX>> gate;
       for (std::size_t k = first; k < last; ++k) {
-        if (k + kPrefetchAhead < last) prefetch(in[items[k + kPrefetchAhead]]);
-        const Component& head = in[items[k]];
         const std::uint32_t r = slot_rank_[k];
         const std::size_t before = part.size();
         gate.reset();  // formed only for a component with a lighter candidate in its box
-        visit_box(head, k, U, axis0, axis1, [&](std::size_t k2) {
+        const auto lighter = [this, r](std::size_t k2) { return slot_rank_[k2] > r; };
+        visit_box(k, U, axis0, axis1, lighter, [&](std::size_t k2) {
           const std::uint32_t r2 = slot_rank_[k2];
-          if (r2 <= r) return;
-          if (!gate) gate.emplace(head, U);
+          if (!gate) gate.emplace(slot_mean(k), slot_cov(k), U);
           if (gate->admits_mean(slot_mean(k2))) part.push_back(r2);
         });
         std::sort(part.begin() + static_cast<std::ptrdiff_t>(before), part.end());
@@ -354,30 +353,45 @@ class MixtureReducer {
     double c0, c1, h0, h1;
     GridIndex::CellRange cells;
   };
-  Box box_of(const Component& head, std::size_t k, double U, int axis0, int axis1) const {
-    const auto half_width = [U](const StateCovariance<NX>& P, int axis) {
-      const double h = std::sqrt(U * P(axis, axis)) * (1.0 + 1e-6);
+  Box box_of(std::size_t k, double U, int axis0, int axis1) const {
+    const auto half_width = [&](int axis) {
+      const double h = std::sqrt(U * slot_cov(k)(axis, axis)) * (1.0 + 1e-6);
       return h >= 0.0 ? h : std::numeric_limits<double>::infinity();
     };
     Box b;
     b.c0 = slot_coordinate(k, axis0);
-    b.h0 = half_width(head.P, axis0);
+    b.h0 = half_width(axis0);
     b.c1 = axis1 >= 0 ? slot_coordinate(k, axis1) : 0.0;
-    b.h1 = axis1 >= 0 ? half_width(head.P, axis1) : 0.0;
+    b.h1 = axis1 >= 0 ? half_width(axis1) : 0.0;
     b.cells = grid_.cells_meeting(b.c0 - b.h0, b.c0 + b.h0, b.c1 - b.h1, b.c1 + b.h1);
     return b;
   }
 
   // Calls f(slot) for every component whose axis coordinates lie in the box of the head in slot
-  // k, the head itself included. The box test is implied by the gate's and cheaper.
-  template <class F>
-  void visit_box(const Component& head, std::size_t k, double U, int axis0, int axis1, F&& f) const {
-    const Box b = box_of(head, k, U, axis0, axis1);
+  // k and for which keep(slot) holds, in slot order. The box test is implied by the gate's and
+  // cheaper. Its outcome is unpredictable, so a row is filtered without branches into a short
+  // list first: a mispredicted branch per slot cost more than the rest of the search.
+  template <class Keep, class F>
+  void visit_box(std::size_t k, double U, int axis0, int axis1, Keep&& keep, F&& f) const {
+    const Box b = box_of(k, U, axis0, axis1);
+    const int axis1_or_0 = axis1 >= 0 ? axis1 : axis0;
+    const double h1 = axis1 >= 0 ? b.h1 : std::numeric_limits<double>::infinity();
+    const double c1 = axis1 >= 0 ? b.c1 : 0.0;
+    constexpr std::size_t kBlock = 64;
+    std::uint32_t kept[kBlock];
     grid_.for_each_row(b.cells, [&](std::size_t begin, std::size_t end) {
-      for (std::size_t k2 = begin; k2 < end; ++k2) {
-        if (!(std::abs(slot_coordinate(k2, axis0) - b.c0) <= b.h0)) continue;
-        if (axis1 >= 0 && !(std::abs(slot_coordinate(k2, axis1) - b.c1) <= b.h1)) continue;
-        f(k2);
+      for (std::size_t first = begin; first < end; first += kBlock) {
+        const std::size_t last = std::min(end, first + kBlock);
+        std::size_t n = 0;
+        for (std::size_t k2 = first; k2 < last; ++k2) {
+          // With one axis, the second test reads axis0 again against an infinite half-width:
+          // true for any finite coordinate, and a NaN fails the first test anyway.
+          const bool in_box = (std::abs(slot_coordinate(k2, axis0) - b.c0) <= b.h0) &
+                              (std::abs(slot_coordinate(k2, axis1_or_0) - c1) <= h1 || axis1 < 0);
+          kept[n] = static_cast<std::uint32_t>(k2);
+          n += static_cast<std::size_t>(in_box & keep(k2));
+        }
+        for (std::size_t i = 0; i < n; ++i) f(kept[i]);
       }
     });
   }
@@ -388,6 +402,10 @@ class MixtureReducer {
   }
   Eigen::Map<const StateVector<NX>> slot_mean(std::size_t k) const {
     return {slot_mean_.data() + k * stride(), static_cast<Eigen::Index>(nx_)};
+  }
+  Eigen::Map<const StateCovariance<NX>> slot_cov(std::size_t k) const {
+    const auto n = static_cast<Eigen::Index>(nx_);
+    return {slot_cov_.data() + k * stride() * stride(), n, n};
   }
 
   // The head loop visits ranks in weight order, scattered in memory, and would wait on every
@@ -401,9 +419,8 @@ class MixtureReducer {
     const std::size_t J = in.size();
     if (a + kFetchComponentAhead < J) {
       const std::size_t b = a + kFetchComponentAhead;
-      prefetch(in[order_[b].index]);
       const std::size_t k = slot_of_rank_[b];
-      __builtin_prefetch(slot_mean_.data() + k * stride());
+      prefetch_slot(k);
       __builtin_prefetch(used_.data() + k);
     }
     if (a + kFetchRowsAhead < J) {
@@ -412,7 +429,7 @@ class MixtureReducer {
       auto& staged = staged_[b % kStages];
       staged.valid = !used_[k];
       if (staged.valid) {
-        staged.cells = box_of(in[order_[b].index], k, U, axis0, axis1).cells;
+        staged.cells = box_of(k, U, axis0, axis1).cells;
         grid_.prefetch_rows(staged.cells);
       }
     }
@@ -442,6 +459,16 @@ class MixtureReducer {
   static constexpr std::size_t kPrefetchAhead = 8;
   static constexpr std::size_t kMinPerChunk = 1024;
 
+  void prefetch_slot(std::size_t k) const {
+#if defined(__GNUC__) || defined(__clang__)
+    __builtin_prefetch(slot_mean_.data() + k * stride());
+    const double* P = slot_cov_.data() + k * stride() * stride();
+    for (std::size_t e = 0; e < stride() * stride(); e += 8) __builtin_prefetch(P + e);
+#else
+    (void)k;
+#endif
+  }
+
   static void prefetch(const Component& c) {
 #if defined(__GNUC__) || defined(__clang__)
     const char* p = reinterpret_cast<const char*>(&c);
@@ -451,8 +478,9 @@ class MixtureReducer {
 #endif
   }
 
-  // The grid over the components' positions on the two axes, and each component's rank and mean
-  // stored in the grid's cell order, so a box search reads memory in order.
+  // The grid over the components' positions on the two axes, and each component's rank, mean and
+  // covariance copied in the grid's cell order, so that a box search, and the pass over every
+  // component in merge_in_passes, read memory in order. Only emit_heads reads `in` again.
   void index(const std::vector<Component>& in, int axis0, int axis1) {
     const std::size_t J = in.size();
     nx_ = static_cast<std::size_t>(in.front().m.size());
@@ -469,11 +497,14 @@ class MixtureReducer {
     slot_rank_.resize(J);
     slot_mean_.resize(J * nx_);
     slot_of_rank_.resize(J);
+    slot_cov_.resize(J * nx_ * nx_);
     for (std::size_t k = 0; k < J; ++k) {
+      if (k + kPrefetchAhead < J) prefetch(in[items[k + kPrefetchAhead]]);
       const std::uint32_t i = items[k];
       slot_rank_[k] = rank_[i];
       slot_of_rank_[rank_[i]] = static_cast<std::uint32_t>(k);
-      for (std::size_t e = 0; e < nx_; ++e) slot_mean_[k * nx_ + e] = in[i].m[static_cast<Eigen::Index>(e)];
+      std::copy_n(in[i].m.data(), nx_, slot_mean_.data() + k * nx_);
+      std::copy_n(in[i].P.data(), nx_ * nx_, slot_cov_.data() + k * nx_ * nx_);
     }
   }
 
@@ -499,7 +530,7 @@ class MixtureReducer {
   std::vector<std::size_t> head_begin_, admitted_begin_;
   std::vector<std::uint64_t> admitted_slots_;
   std::vector<std::vector<std::uint32_t>> admitted_parts_;
-  std::vector<double> x_, y_, slot_mean_;
+  std::vector<double> x_, y_, slot_mean_, slot_cov_;
   std::size_t nx_ = 0;
   std::vector<unsigned char> used_;
   GridIndex grid_;
