@@ -81,7 +81,8 @@ TEST(FastReduction, BucketedMergeHandlesLargeThresholdAndEmptyInput) {
   EXPECT_TRUE(merge_bucketed(std::vector<GmComponent<4>>{}, 4.0, 0, 2).empty());
 }
 
-// Over 2,048 components, and the three-pass merge forced (parallel_merge_from = 0).
+// Over 2,048 components, and the three-pass merge forced (parallel_merge_from = 0 on several
+// threads, serial_passes_from = 0 on one).
 TEST(FastReduction, MergeOnSeveralThreadsEqualsBruteForceMerge) {
   Rng rng(21);
   for (bool with_models : {false, true}) {
@@ -92,7 +93,22 @@ TEST(FastReduction, MergeOnSeveralThreadsEqualsBruteForceMerge) {
       expect_same(oracle, merge_bucketed(components, 4.0, 0, 2, threads, 0));
       expect_same(oracle, merge_bucketed(components, 4.0, 2, -1, threads, 0));
     }
+    expect_same(oracle, merge_bucketed(components, 4.0, 0, 2, 1, 0, 0));
+    expect_same(oracle, merge_bucketed(components, 4.0, 2, -1, 1, 0, 0));
   }
+}
+
+// Wide components crowded together: every box holds nearly all the others, so the three-pass
+// merge's first pass (every component searching its box) would cost J^2 and gives up for the
+// head loop part way through. The result must not depend on where it gave up.
+TEST(FastReduction, CrowdedMixtureFallsBackToTheHeadLoopExactly) {
+  Rng rng(23);
+  auto components = clustered(rng, 1, 3000, false);
+  for (auto& c : components) c.P *= 1e4;
+  const auto oracle = merge_brute_force(components, 0.01);
+  ASSERT_GT(oracle.size(), 10u);
+  for (std::size_t threads : {1, 2})
+    expect_same(oracle, merge_bucketed(components, 0.01, 0, 2, threads, 0, 0));
 }
 
 // A component whose box is unbounded (an infinite or NaN variance) searches everything; NaN
@@ -108,10 +124,12 @@ TEST(FastReduction, MergeOnSeveralThreadsStaysExactOnDegenerateComponents) {
   const auto oracle = merge_brute_force(components, 4.0);
   for (std::size_t threads : {1, 2, 4})
     expect_same(oracle, merge_bucketed(components, 4.0, 0, 2, threads, 0));
+  expect_same(oracle, merge_bucketed(components, 4.0, 0, 2, 1, 0, 0));  // three passes, one thread
   components[10].P(0, 0) = std::numeric_limits<double>::quiet_NaN();
   const auto oracle_nan = merge_brute_force(components, 4.0);
   for (std::size_t threads : {1, 2})
     expect_same(oracle_nan, merge_bucketed(components, 4.0, 0, 2, threads, 0));
+  expect_same(oracle_nan, merge_bucketed(components, 4.0, 0, 2, 1, 0, 0));
 }
 
 TEST(FastReduction, ReduceBucketedEqualsReduceBruteForce) {

@@ -3,6 +3,7 @@
 // MixtureReducer keeps its scratch buffers between calls, so a filter reducing every scan does
 // not allocate once its buffers have grown to the scan's size.
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -134,9 +135,16 @@ class MixtureReducer {
   // Below this many components the three-pass merge is slower on 2 threads than the head loop
   // on one (measured: 2,500 and 10,000 components slower, 47,000 faster), so they get the loop.
   static constexpr std::size_t kDefaultParallelMergeFrom = 32768;
+  // On one thread the three-pass merge does more gate tests but reads memory in order, which
+  // wins once the mixture is far larger than the cache. Measured with the tiled paper world's
+  // scan-30 mixture (minimum of 11-15 merges, head loop against three passes): 230,000
+  // components 119-124 against 126-129 ms, 371,000 228-245 against 177-187 ms, 585,000 373-458
+  // against 297-360 ms.
+  static constexpr std::size_t kDefaultSerialPassesFrom = 262144;
 
-  explicit MixtureReducer(std::size_t parallel_merge_from = kDefaultParallelMergeFrom)
-      : parallel_merge_from_(parallel_merge_from) {}
+  explicit MixtureReducer(std::size_t parallel_merge_from = kDefaultParallelMergeFrom,
+                          std::size_t serial_passes_from = kDefaultSerialPassesFrom)
+      : parallel_merge_from_(parallel_merge_from), serial_passes_from_(serial_passes_from) {}
 
   // Greedy merge, heaviest first (ALGORITHMS.md section 2), consuming `in` (its contents are left
   // unspecified) and writing the merged components to `out` in head order.
@@ -156,8 +164,10 @@ class MixtureReducer {
       return;
     }
     index(in, axis0, axis1);
-    if (in.size() >= parallel_merge_from_ && chunk_plan(in.size(), threads, kMinPerChunk).threads > 1)
-      merge_in_passes(in, U, axis0, axis1, out, threads);
+    const bool shared = chunk_plan(in.size(), threads, kMinPerChunk).threads > 1;
+    if (in.size() >= (shared ? parallel_merge_from_ : serial_passes_from_) &&
+        list_admitted(in.size(), U, axis0, axis1, threads))
+      merge_in_passes(in, out, threads);
     else
       merge_by_heads(in, U, axis0, axis1, out);
   }
@@ -287,12 +297,9 @@ class MixtureReducer {
   // Pass 2 makes the decisions of Table II's loop, in its order, and each head's members arrive
   // in weight order, which is the order merge_members sums in: the result is the brute force's.
   // It does more gate tests than merge_by_heads (every component searches its box, not only the
-  // heads), so it is used only when there are threads to share them.
-  void merge_in_passes(std::vector<Component>& in, double U, int axis0, int axis1,
-                       std::vector<Component>& out, std::size_t threads) {
+  // heads), so it is used when there are threads to share them or the mixture is very large.
+  void merge_in_passes(std::vector<Component>& in, std::vector<Component>& out, std::size_t threads) {
     const std::size_t J = in.size();
-    list_admitted(in, U, axis0, axis1, threads);
-
     used_.assign(J, 0);  // by rank
     members_.clear();
     head_begin_.clear();
@@ -314,21 +321,37 @@ class MixtureReducer {
 
   // Pass 1 of merge_in_passes: admitted_[admitted_begin_[k] .. admitted_begin_[k + 1]) are the ranks,
   // ascending, of the lighter components the gate of the component in slot k admits.
-  void list_admitted(const std::vector<Component>& in, double U, int axis0, int axis1, std::size_t threads) {
-    const std::size_t J = in.size();
+  //
+  // Every component searches its box here, where the head loop searches only the heads'. When
+  // the boxes are crowded (say a hundred thousand clutter points updating wide components, where
+  // a few heads take nearly everything), that is close to J^2 slots against the head loop's few
+  // boxes. So the pass gives up, returning false, once the slots visited exceed
+  // kPassSlotsPerComponent per component; the caller then runs the head loop. On the tiled
+  // paper world the pass visits about 28 slots per component.
+  bool list_admitted(std::size_t J, double U, int axis0, int axis1, std::size_t threads) {
     const ChunkPlan plan = chunk_plan(J, threads, kMinPerChunk);
     admitted_parts_.resize(plan.chunks);
     admitted_count_.resize(J);
+    const std::uint64_t budget = std::uint64_t{kPassSlotsPerComponent} * J;
+    std::atomic<std::uint64_t> visited_total{0};
+    std::atomic<bool> over_budget{false};
     parallel_chunks(J, plan, [&](std::size_t c, std::size_t first, std::size_t last) {
       auto& part = admitted_parts_[c];
       part.clear();
       std::optional<MergeGate<NX>> gate;
+      std::uint64_t visited = 0;
       for (std::size_t k = first; k < last; ++k) {
+        if ((k - first) % 256 == 255) {  // publish the count now and then
+          if (visited_total.fetch_add(visited, std::memory_order_relaxed) + visited > budget)
+            over_budget.store(true, std::memory_order_relaxed);
+          visited = 0;
+          if (over_budget.load(std::memory_order_relaxed)) return;
+        }
         const std::uint32_t r = slot_rank_[k];
         const std::size_t before = part.size();
         gate.reset();  // formed only for a component with a lighter candidate in its box
         const auto lighter = [this, r](std::size_t k2) { return slot_rank_[k2] > r; };
-        visit_box(k, U, axis0, axis1, lighter, [&](std::size_t k2) {
+        visited += visit_box(k, U, axis0, axis1, lighter, [&](std::size_t k2) {
           const std::uint32_t r2 = slot_rank_[k2];
           if (!gate) gate.emplace(slot_mean(k), slot_cov(k), U);
           if (gate->admits_mean(slot_mean(k2))) part.push_back(r2);
@@ -337,6 +360,7 @@ class MixtureReducer {
         admitted_count_[k] = static_cast<std::uint32_t>(part.size() - before);
       }
     });
+    if (over_budget.load()) return false;
     admitted_begin_.resize(J + 1);
     admitted_begin_[0] = 0;
     for (std::size_t k = 0; k < J; ++k) admitted_begin_[k + 1] = admitted_begin_[k] + admitted_count_[k];
@@ -345,7 +369,9 @@ class MixtureReducer {
       std::copy(admitted_parts_[c].begin(), admitted_parts_[c].end(),
                 admitted_.begin() + static_cast<std::ptrdiff_t>(admitted_begin_[first]));
     });
+    return true;
   }
+  static constexpr std::uint64_t kPassSlotsPerComponent = 256;
 
   // The box of half-widths sqrt(U P_aa) (widened by a relative 1e-6 against round-off) around
   // the head in slot k, on the indexed axes, and the grid cells it meets.
@@ -368,18 +394,20 @@ class MixtureReducer {
   }
 
   // Calls f(slot) for every component whose axis coordinates lie in the box of the head in slot
-  // k and for which keep(slot) holds, in slot order. The box test is implied by the gate's and
-  // cheaper. Its outcome is unpredictable, so a row is filtered without branches into a short
-  // list first: a mispredicted branch per slot cost more than the rest of the search.
+  // k and for which keep(slot) holds, in slot order, and returns the number of slots looked at. The box test
+  // is implied by the gate's and cheaper. Its outcome is unpredictable, so a row is filtered without branches
+  // into a short list first: a mispredicted branch per slot cost more than the rest of the search.
   template <class Keep, class F>
-  void visit_box(std::size_t k, double U, int axis0, int axis1, Keep&& keep, F&& f) const {
+  std::size_t visit_box(std::size_t k, double U, int axis0, int axis1, Keep&& keep, F&& f) const {
     const Box b = box_of(k, U, axis0, axis1);
     const int axis1_or_0 = axis1 >= 0 ? axis1 : axis0;
     const double h1 = axis1 >= 0 ? b.h1 : std::numeric_limits<double>::infinity();
     const double c1 = axis1 >= 0 ? b.c1 : 0.0;
     constexpr std::size_t kBlock = 64;
     std::uint32_t kept[kBlock];
+    std::size_t looked_at = 0;
     grid_.for_each_row(b.cells, [&](std::size_t begin, std::size_t end) {
+      looked_at += end - begin;
       for (std::size_t first = begin; first < end; first += kBlock) {
         const std::size_t last = std::min(end, first + kBlock);
         std::size_t n = 0;
@@ -394,6 +422,7 @@ class MixtureReducer {
         for (std::size_t i = 0; i < n; ++i) f(kept[i]);
       }
     });
+    return looked_at;
   }
 
   std::size_t stride() const { return NX == Eigen::Dynamic ? nx_ : static_cast<std::size_t>(NX); }
@@ -524,7 +553,7 @@ class MixtureReducer {
     parallel_sort(order_, threads, order_scratch_);
   }
 
-  std::size_t parallel_merge_from_;
+  std::size_t parallel_merge_from_, serial_passes_from_;
   std::vector<WeightRank> order_, order_scratch_;
   std::vector<std::uint32_t> rank_, members_, slot_rank_, slot_of_rank_, admitted_, admitted_count_;
   std::vector<std::size_t> head_begin_, admitted_begin_;
@@ -551,8 +580,9 @@ std::vector<GmComponent<NX>> merge_brute_force(std::vector<GmComponent<NX>> comp
 template <int NX>
 std::vector<GmComponent<NX>> merge_bucketed(
     std::vector<GmComponent<NX>> components, double U, int axis0, int axis1, std::size_t threads = 1,
-    std::size_t parallel_merge_from = MixtureReducer<NX>::kDefaultParallelMergeFrom) {
-  MixtureReducer<NX> reducer(parallel_merge_from);
+    std::size_t parallel_merge_from = MixtureReducer<NX>::kDefaultParallelMergeFrom,
+    std::size_t serial_passes_from = MixtureReducer<NX>::kDefaultSerialPassesFrom) {
+  MixtureReducer<NX> reducer(parallel_merge_from, serial_passes_from);
   std::vector<GmComponent<NX>> out;
   reducer.merge(components, U, axis0, axis1, out, threads);
   return out;
