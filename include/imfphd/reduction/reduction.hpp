@@ -414,10 +414,11 @@ class MixtureReducer {
         for (std::size_t k2 = first; k2 < last; ++k2) {
           // With one axis, the second test reads axis0 again against an infinite half-width:
           // true for any finite coordinate, and a NaN fails the first test anyway.
-          const bool in_box = (std::abs(slot_coordinate(k2, axis0) - b.c0) <= b.h0) &
-                              (std::abs(slot_coordinate(k2, axis1_or_0) - c1) <= h1 || axis1 < 0);
+          const auto in_0 = static_cast<unsigned>(std::abs(slot_coordinate(k2, axis0) - b.c0) <= b.h0);
+          const auto in_1 =
+              static_cast<unsigned>(std::abs(slot_coordinate(k2, axis1_or_0) - c1) <= h1 || axis1 < 0);
           kept[n] = static_cast<std::uint32_t>(k2);
-          n += static_cast<std::size_t>(in_box & keep(k2));
+          n += in_0 & in_1 & static_cast<unsigned>(keep(k2));
         }
         for (std::size_t i = 0; i < n; ++i) f(kept[i]);
       }
