@@ -298,6 +298,7 @@ class MixtureReducer {
   // in weight order, which is the order merge_members sums in: the result is the brute force's.
   // It does more gate tests than merge_by_heads (every component searches its box, not only the
   // heads), so it is used when there are threads to share them or the mixture is very large.
+  // merge() runs pass 1 (list_admitted) itself, since it may give up; this runs passes 2 and 3.
   void merge_in_passes(std::vector<Component>& in, std::vector<Component>& out, std::size_t threads) {
     const std::size_t J = in.size();
     used_.assign(J, 0);  // by rank
