@@ -73,7 +73,7 @@ GatedPairs gate_brute_force(const std::vector<UpdateTerms<NX, NZ>>& terms, std::
 struct GatingWorkspace {
   GridIndex grid;
   std::vector<double> x, y;
-  std::vector<GatedPairs> parts;       // per chunk
+  std::vector<PerChunk<GatedPairs>> parts;  // per chunk
   std::vector<std::size_t> pair_base;  // per chunk: its first pair in the joined list
 };
 
@@ -143,19 +143,19 @@ void gate_indexed(const std::vector<UpdateTerms<NX, NZ>>& terms, std::size_t L,
   if (plan.chunks == 1) return gate_range_indexed<NX, NZ>(terms, L, Z, threshold, ws.grid, 0, J, out);
   ws.parts.resize(plan.chunks);
   parallel_chunks(J, plan, [&](std::size_t c, std::size_t first, std::size_t last) {
-    gate_range_indexed<NX, NZ>(terms, L, Z, threshold, ws.grid, first, last, ws.parts[c]);
+    gate_range_indexed<NX, NZ>(terms, L, Z, threshold, ws.grid, first, last, ws.parts[c].value);
   });
   // Join the chunks' pair lists in order, each chunk copying its own share.
   ws.pair_base.resize(plan.chunks + 1);
   ws.pair_base[0] = 0;
-  for (std::size_t c = 0; c < plan.chunks; ++c) ws.pair_base[c + 1] = ws.pair_base[c] + ws.parts[c].z.size();
+  for (std::size_t c = 0; c < plan.chunks; ++c) ws.pair_base[c + 1] = ws.pair_base[c] + ws.parts[c].value.z.size();
   out.models = L;
   out.z.resize(ws.pair_base.back());
   out.log_q.resize(ws.pair_base.back() * L);
   out.offsets.resize(J + 1);
   out.offsets[0] = 0;
   parallel_chunks(plan.chunks, {plan.chunks, plan.threads}, [&](std::size_t c, std::size_t, std::size_t) {
-    const GatedPairs& p = ws.parts[c];
+    const GatedPairs& p = ws.parts[c].value;
     const std::size_t base = ws.pair_base[c], first = chunk_begin(J, plan.chunks, c);
     for (std::size_t k = 1; k < p.offsets.size(); ++k) out.offsets[first + k] = base + p.offsets[k];
     std::copy(p.z.begin(), p.z.end(), out.z.begin() + static_cast<std::ptrdiff_t>(base));

@@ -12,6 +12,7 @@
 #include <limits>
 #include <vector>
 
+#include "imfphd/core/buffer_reuse.hpp"
 #include "imfphd/filters/estimate.hpp"
 #include "imfphd/filters/gating.hpp"
 #include "imfphd/filters/gm_model.hpp"
@@ -138,30 +139,30 @@ class GmPhdEngine {
     }
 
     const ChunkPlan plan = chunk_plan(J, model_.threads);
-    next_.clear();
     if (plan.chunks == 1) {
+      next_.clear();
+      reserve_with_slack(next_, last_updated_size_);
       emit_updated(Z, 0, J, scratch_, next_);
     } else {
-      // Chunk 0 writes straight into next_, the others into their parts, which are then moved
-      // to their places after it, each chunk moving its own.
+      // Every chunk writes into its own part (kept between scans, so they stop growing); the
+      // parts are then moved to their places in next_, each chunk moving its own. next_ keeps
+      // the elements it holds, so few are constructed only to be overwritten.
       parts_.resize(plan.chunks);
       chunk_scratch_.resize(plan.chunks);
       parallel_chunks(J, plan, [&](std::size_t part, std::size_t first, std::size_t last) {
-        auto& out = part == 0 ? next_ : parts_[part];
+        auto& out = parts_[part].value;
         out.clear();
-        emit_updated(Z, first, last, chunk_scratch_[part], out);
+        emit_updated(Z, first, last, chunk_scratch_[part].value, out);
       });
       part_base_.resize(plan.chunks + 1);
       part_base_[0] = 0;
-      part_base_[1] = next_.size();
-      for (std::size_t c = 1; c < plan.chunks; ++c) part_base_[c + 1] = part_base_[c] + parts_[c].size();
-      next_.resize(part_base_.back());
+      for (std::size_t c = 0; c < plan.chunks; ++c) part_base_[c + 1] = part_base_[c] + parts_[c].value.size();
+      resize_for_overwrite(next_, part_base_.back());
       parallel_chunks(plan.chunks, {plan.chunks, plan.threads}, [&](std::size_t c, std::size_t, std::size_t) {
-        if (c == 0) return;
-        std::move(parts_[c].begin(), parts_[c].end(),
-                  next_.begin() + static_cast<std::ptrdiff_t>(part_base_[c]));
+        std::move(parts_[c].value.begin(), parts_[c].value.end(), next_.begin() + static_cast<std::ptrdiff_t>(part_base_[c]));
       });
     }
+    last_updated_size_ = next_.size();
     components_.swap(next_);
   }
 
@@ -511,9 +512,10 @@ class GmPhdEngine {
   std::vector<std::size_t> by_z_start_, by_z_fill_;
   std::vector<std::uint32_t> by_z_owner_, by_z_pair_;
   EmitScratch scratch_;
-  std::vector<EmitScratch> chunk_scratch_;
-  std::vector<std::vector<Component>> parts_;
+  std::vector<PerChunk<EmitScratch>> chunk_scratch_;
+  std::vector<PerChunk<std::vector<Component>>> parts_;
   std::vector<std::size_t> part_base_;
+  std::size_t last_updated_size_ = 0;
   MixtureReducer<NX> reducer_;
 };
 

@@ -13,6 +13,14 @@
 
 namespace imfphd {
 
+// One chunk's own result or scratch, alone on its cache lines. Chunks on different threads write
+// their slots' headers all the time (a vector's end pointer on every push_back); slots packed
+// side by side would share lines, and each write would pull the line from the other core.
+template <class T>
+struct alignas(128) PerChunk {
+  T value;
+};
+
 // How n items are split: `chunks` contiguous chunks shared out among `threads` threads.
 struct ChunkPlan {
   std::size_t chunks = 1;

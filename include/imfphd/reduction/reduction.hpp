@@ -11,6 +11,7 @@
 #include <span>
 #include <vector>
 
+#include "imfphd/core/buffer_reuse.hpp"
 #include "imfphd/filters/gm_component.hpp"
 #include "imfphd/filters/parallel_for.hpp"
 #include "imfphd/filters/parallel_sort.hpp"
@@ -147,7 +148,7 @@ class MixtureReducer {
       : parallel_merge_from_(parallel_merge_from), serial_passes_from_(serial_passes_from) {}
 
   // Greedy merge, heaviest first (ALGORITHMS.md section 2), consuming `in` (its contents are left
-  // unspecified) and writing the merged components to `out` in head order.
+  // unspecified) and writing the merged components to `out` in head order, in place of what it held.
   //
   // With axis0 >= 0 and a finite U the candidates of each component are looked up in a grid over
   // two state axes (axis1 < 0: one axis). A component i can pass the head j's test only if
@@ -157,9 +158,9 @@ class MixtureReducer {
   // reference. All paths give the same heads, members and moments, whatever `threads` is.
   void merge(std::vector<Component>& in, double U, int axis0, int axis1, std::vector<Component>& out,
              std::size_t threads = 1) {
-    out.clear();
     rank_by_weight(in, in.size(), threads);
     if (in.empty() || axis0 < 0 || !(U < std::numeric_limits<double>::infinity())) {
+      out.clear();
       merge_every_pair(in, U, out);
       return;
     }
@@ -182,7 +183,7 @@ class MixtureReducer {
     double after = 0.0;
     for (std::size_t a = 0; a < J_max; ++a) after += components[order_[a].index].w;
     const double scale = after > 0.0 ? before / after : 1.0;
-    kept_.resize(J_max);
+    resize_for_overwrite(kept_, J_max);
     parallel_chunks(J_max, chunk_plan(J_max, threads, kMinPerChunk),
                     [&](std::size_t, std::size_t first, std::size_t last) {
                       for (std::size_t a = first; a < last; ++a) {
@@ -270,7 +271,7 @@ class MixtureReducer {
   // lie scattered in memory, so a later head's are fetched ahead.
   void emit_heads(std::vector<Component>& in, std::vector<Component>& out, std::size_t threads) {
     const std::size_t H = head_begin_.size() - 1;
-    out.resize(H);
+    resize_for_overwrite(out, H);
     parallel_chunks(
         H, chunk_plan(H, threads, kMinPerChunk), [&](std::size_t, std::size_t first, std::size_t last) {
           for (std::size_t h = first; h < last; ++h) {
@@ -337,7 +338,7 @@ class MixtureReducer {
     std::atomic<std::uint64_t> visited_total{0};
     std::atomic<bool> over_budget{false};
     parallel_chunks(J, plan, [&](std::size_t c, std::size_t first, std::size_t last) {
-      auto& part = admitted_parts_[c];
+      auto& part = admitted_parts_[c].value;
       part.clear();
       std::optional<MergeGate<NX>> gate;
       std::uint64_t visited = 0;
@@ -367,7 +368,7 @@ class MixtureReducer {
     for (std::size_t k = 0; k < J; ++k) admitted_begin_[k + 1] = admitted_begin_[k] + admitted_count_[k];
     admitted_.resize(admitted_begin_[J]);
     parallel_chunks(J, plan, [&](std::size_t c, std::size_t first, std::size_t) {
-      std::copy(admitted_parts_[c].begin(), admitted_parts_[c].end(),
+      std::copy(admitted_parts_[c].value.begin(), admitted_parts_[c].value.end(),
                 admitted_.begin() + static_cast<std::ptrdiff_t>(admitted_begin_[first]));
     });
     return true;
@@ -560,7 +561,7 @@ class MixtureReducer {
   std::vector<std::uint32_t> rank_, members_, slot_rank_, slot_of_rank_, admitted_, admitted_count_;
   std::vector<std::size_t> head_begin_, admitted_begin_;
   std::vector<std::uint64_t> admitted_slots_;
-  std::vector<std::vector<std::uint32_t>> admitted_parts_;
+  std::vector<PerChunk<std::vector<std::uint32_t>>> admitted_parts_;
   std::vector<double> x_, y_, slot_mean_, slot_cov_;
   std::size_t nx_ = 0;
   std::vector<unsigned char> used_;
