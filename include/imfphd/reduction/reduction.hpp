@@ -164,7 +164,7 @@ class MixtureReducer {
       merge_every_pair(in, U, out);
       return;
     }
-    index(in, axis0, axis1);
+    index(in, axis0, axis1, threads);
     const bool shared = chunk_plan(in.size(), threads, kMinPerChunk).threads > 1;
     if (in.size() >= (shared ? parallel_merge_from_ : serial_passes_from_) &&
         list_admitted(in.size(), U, axis0, axis1, threads))
@@ -513,31 +513,36 @@ class MixtureReducer {
   // The grid over the components' positions on the two axes, and each component's rank, mean and
   // covariance copied in the grid's cell order, so that a box search, and the pass over every
   // component in merge_in_passes, read memory in order. Only emit_heads reads `in` again.
-  void index(const std::vector<Component>& in, int axis0, int axis1) {
+  void index(const std::vector<Component>& in, int axis0, int axis1, std::size_t threads) {
     const std::size_t J = in.size();
     nx_ = static_cast<std::size_t>(in.front().m.size());
     x_.resize(J);
     y_.resize(axis1 >= 0 ? J : 0);
-    for (std::size_t i = 0; i < J; ++i) {
-      x_[i] = in[i].m[axis0];
-      if (axis1 >= 0) y_[i] = in[i].m[axis1];
-    }
-    grid_.build(x_.data(), axis1 >= 0 ? y_.data() : nullptr, J);
     rank_.resize(J);
-    for (std::size_t a = 0; a < J; ++a) rank_[order_[a].index] = static_cast<std::uint32_t>(a);
+    const ChunkPlan plan = chunk_plan(J, threads, kMinPerChunk);
+    parallel_chunks(J, plan, [&](std::size_t, std::size_t first, std::size_t last) {
+      for (std::size_t i = first; i < last; ++i) {
+        x_[i] = in[i].m[axis0];
+        if (axis1 >= 0) y_[i] = in[i].m[axis1];
+      }
+      for (std::size_t a = first; a < last; ++a) rank_[order_[a].index] = static_cast<std::uint32_t>(a);
+    });
+    grid_.build(x_.data(), axis1 >= 0 ? y_.data() : nullptr, J);
     const auto& items = grid_.items();
     slot_rank_.resize(J);
     slot_mean_.resize(J * nx_);
     slot_of_rank_.resize(J);
     slot_cov_.resize(J * nx_ * nx_);
-    for (std::size_t k = 0; k < J; ++k) {
-      if (k + kPrefetchAhead < J) prefetch(in[items[k + kPrefetchAhead]]);
-      const std::uint32_t i = items[k];
-      slot_rank_[k] = rank_[i];
-      slot_of_rank_[rank_[i]] = static_cast<std::uint32_t>(k);
-      std::copy_n(in[i].m.data(), nx_, slot_mean_.data() + k * nx_);
-      std::copy_n(in[i].P.data(), nx_ * nx_, slot_cov_.data() + k * nx_ * nx_);
-    }
+    parallel_chunks(J, plan, [&](std::size_t, std::size_t first, std::size_t last) {
+      for (std::size_t k = first; k < last; ++k) {
+        if (k + kPrefetchAhead < last) prefetch(in[items[k + kPrefetchAhead]]);
+        const std::uint32_t i = items[k];
+        slot_rank_[k] = rank_[i];
+        slot_of_rank_[rank_[i]] = static_cast<std::uint32_t>(k);
+        std::copy_n(in[i].m.data(), nx_, slot_mean_.data() + k * nx_);
+        std::copy_n(in[i].P.data(), nx_ * nx_, slot_cov_.data() + k * nx_ * nx_);
+      }
+    });
   }
 
   // order_[0, count): the `count` heaviest components, heaviest first, ties by position (NaN
