@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <limits>
 #include <random>
 
 #include "imfphd/reduction/reduction.hpp"
@@ -91,6 +93,28 @@ TEST(Reduction, CapKeepsTheHeaviestAndRescalesToTheSameMass) {
   }
   EXPECT_NEAR(after, before, 1e-12);
   EXPECT_NEAR(c[0].w / c[1].w, sorted[0].w / sorted[1].w, 1e-12);
+}
+
+// A NaN weight ranks last and makes the mass before the cap NaN: the kept weights are then NaN
+// rather than silently rescaled by a finite factor. With the NaN outside the kept set and every
+// other weight finite, the kept set and its rescaling are those of the finite weights alone.
+TEST(Reduction, CapWithANanWeightRanksItLastAndPropagatesTheUnknownMass) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  std::vector<C4> c{make(0.5, StateVector<4>::Zero(), 1, 1), make(nan, StateVector<4>::Zero(), 1, 2),
+                    make(0.3, StateVector<4>::Zero(), 1, 3), make(0.2, StateVector<4>::Zero(), 1, 4)};
+  cap(c, 2);
+  ASSERT_EQ(c.size(), 2u);
+  EXPECT_EQ(c[0].label, 1);
+  EXPECT_EQ(c[1].label, 3);
+  EXPECT_TRUE(std::isnan(c[0].w));
+  EXPECT_TRUE(std::isnan(c[1].w));
+
+  std::vector<C4> finite{make(0.5, StateVector<4>::Zero(), 1, 1), make(0.3, StateVector<4>::Zero(), 1, 3),
+                         make(0.2, StateVector<4>::Zero(), 1, 4)};
+  cap(finite, 2);
+  ASSERT_EQ(finite.size(), 2u);
+  EXPECT_DOUBLE_EQ(finite[0].w, 0.5 * 1.0 / 0.8);
+  EXPECT_DOUBLE_EQ(finite[1].w, 0.3 * 1.0 / 0.8);
 }
 
 TEST(Reduction, MergesPerModelMomentsWeightedByModelMass) {

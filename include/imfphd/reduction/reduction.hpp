@@ -178,10 +178,10 @@ class MixtureReducer {
   void cap(std::vector<Component>& components, std::size_t J_max, std::size_t threads = 1) {
     if (components.size() <= J_max) return;
     double before = 0.0;
-    for (const auto& c : components) before += c.w;
-    rank_by_weight(components, J_max, threads);
+    rank_by_weight(components, J_max, threads, &before);
+    // The ranks hold the weights (a NaN as -inf, which leaves `after > 0` as false as NaN would).
     double after = 0.0;
-    for (std::size_t a = 0; a < J_max; ++a) after += components[order_[a].index].w;
+    for (std::size_t a = 0; a < J_max; ++a) after += order_[a].w;
     const double scale = after > 0.0 ? before / after : 1.0;
     resize_for_overwrite(kept_, J_max);
     parallel_chunks(J_max, chunk_plan(J_max, threads, kMinPerChunk),
@@ -547,12 +547,26 @@ class MixtureReducer {
 
   // order_[0, count): the `count` heaviest components, heaviest first, ties by position (NaN
   // weights count as -inf). The order is total, so the parallel sort gives std::sort's result.
-  void rank_by_weight(const std::vector<Component>& components, std::size_t count, std::size_t threads) {
+  // With `total`, also the sum of all the weights in index order (NaN if any is NaN).
+  void rank_by_weight(const std::vector<Component>& components, std::size_t count, std::size_t threads,
+                      double* total = nullptr) {
     const std::size_t n = components.size();
     order_.resize(n);
-    for (std::size_t i = 0; i < n; ++i) {
-      const double w = components[i].w;
-      order_[i] = {w == w ? w : -std::numeric_limits<double>::infinity(), static_cast<std::uint32_t>(i)};
+    const ChunkPlan plan = chunk_plan(n, threads, kMinPerChunk);
+    std::atomic<bool> any_nan{false};
+    parallel_chunks(n, plan, [&](std::size_t, std::size_t first, std::size_t last) {
+      bool nan = false;
+      for (std::size_t i = first; i < last; ++i) {
+        const double w = components[i].w;
+        nan = nan || w != w;
+        order_[i] = {w == w ? w : -std::numeric_limits<double>::infinity(), static_cast<std::uint32_t>(i)};
+      }
+      if (nan) any_nan = true;
+    });
+    if (total) {
+      *total = 0.0;
+      for (const WeightRank& r : order_) *total += r.w;
+      if (any_nan) *total = std::numeric_limits<double>::quiet_NaN();
     }
     if (count < n) {
       std::nth_element(order_.begin(), order_.begin() + static_cast<std::ptrdiff_t>(count), order_.end());
