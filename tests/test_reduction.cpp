@@ -49,7 +49,8 @@ TEST(Reduction, MergedMomentsAreTheMomentMatch) {
   ASSERT_EQ(merged.size(), 1u);
   const double w = 0.8;
   const StateVector<4> m = (0.6 * a.m + 0.2 * b.m) / w;
-  StateCovariance<4> P = 0.6 * (a.P + (a.m - m) * (a.m - m).transpose()) + 0.2 * (b.P + (b.m - m) * (b.m - m).transpose());
+  StateCovariance<4> P =
+      0.6 * (a.P + (a.m - m) * (a.m - m).transpose()) + 0.2 * (b.P + (b.m - m) * (b.m - m).transpose());
   P /= w;
   EXPECT_DOUBLE_EQ(merged[0].w, w);
   EXPECT_LT((merged[0].m - m).norm(), 1e-14);

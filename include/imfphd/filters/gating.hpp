@@ -74,7 +74,7 @@ struct GatingWorkspace {
   GridIndex grid;
   std::vector<double> x, y;
   std::vector<PerChunk<GatedPairs>> parts;  // per chunk
-  std::vector<std::size_t> pair_base;  // per chunk: its first pair in the joined list
+  std::vector<std::size_t> pair_base;       // per chunk: its first pair in the joined list
 };
 
 // The scan's measurements in a grid over their first one or two coordinates.
@@ -148,7 +148,8 @@ void gate_indexed(const std::vector<UpdateTerms<NX, NZ>>& terms, std::size_t L,
   // Join the chunks' pair lists in order, each chunk copying its own share.
   ws.pair_base.resize(plan.chunks + 1);
   ws.pair_base[0] = 0;
-  for (std::size_t c = 0; c < plan.chunks; ++c) ws.pair_base[c + 1] = ws.pair_base[c] + ws.parts[c].value.z.size();
+  for (std::size_t c = 0; c < plan.chunks; ++c)
+    ws.pair_base[c + 1] = ws.pair_base[c] + ws.parts[c].value.z.size();
   out.models = L;
   out.z.resize(ws.pair_base.back());
   out.log_q.resize(ws.pair_base.back() * L);

@@ -111,8 +111,13 @@ class GmPhdEngine {
     const std::size_t L = model_.noise.size();
     const std::size_t J = components_.size();
     terms_.resize(J * L);
+    // log(p_D w_j) of every predicted component: the detection terms' common factor.
+    log_w_.resize(J);
+    const double log_pD = std::log(model_.p_D);
     parallel_chunks(J, chunk_plan(J, model_.threads, 256),
                     [&](std::size_t, std::size_t first, std::size_t last) {
+                      for (std::size_t j = first; j < last; ++j)
+                        log_w_[j] = log_pD + std::log(components_[j].w);
                       for (std::size_t j = first; j < last; ++j)
                         for (std::size_t u = 0; u < L; ++u) {
                           const auto& n = model_.noise[u];
@@ -125,7 +130,6 @@ class GmPhdEngine {
     else
       gate_indexed<NX, NZ>(terms_, L, Z, model_.gate_threshold, model_.threads, pairs_, gating_);
 
-    detection_log_weights();
     const auto M = static_cast<std::size_t>(Z.cols());
     if (rule_ == GmUpdateRule::kImf) {
       // Per-model normalisers kappa + p_D sum_t w_t q^u_t(z), indexed [z * L + u].
@@ -156,10 +160,12 @@ class GmPhdEngine {
       });
       part_base_.resize(plan.chunks + 1);
       part_base_[0] = 0;
-      for (std::size_t c = 0; c < plan.chunks; ++c) part_base_[c + 1] = part_base_[c] + parts_[c].value.size();
+      for (std::size_t c = 0; c < plan.chunks; ++c)
+        part_base_[c + 1] = part_base_[c] + parts_[c].value.size();
       resize_for_overwrite(next_, part_base_.back());
       parallel_chunks(plan.chunks, {plan.chunks, plan.threads}, [&](std::size_t c, std::size_t, std::size_t) {
-        std::move(parts_[c].value.begin(), parts_[c].value.end(), next_.begin() + static_cast<std::ptrdiff_t>(part_base_[c]));
+        std::move(parts_[c].value.begin(), parts_[c].value.end(),
+                  next_.begin() + static_cast<std::ptrdiff_t>(part_base_[c]));
       });
     }
     last_updated_size_ = next_.size();
@@ -257,24 +263,42 @@ class GmPhdEngine {
 
   // Per-measurement normalisers kappa + p_D sum w q into log_denominator_[z * slots + s],
   // accumulated for every measurement in the order (component, model) as the serial loop over
-  // the pairs would: each measurement's pairs are gathered in component order (a counting sort),
-  // and the measurements run in parallel.
+  // the pairs would: each measurement's pairs are gathered in component order (a counting sort,
+  // each chunk of components counting and placing its own pairs after the earlier chunks'), and
+  // the measurements run in parallel.
   template <class LogTerm>
   void log_normalisers(std::size_t M, std::size_t slots, LogTerm&& log_term) {
     const std::size_t J = components_.size();
     const std::size_t P = pairs_.pair_count();
-    by_z_start_.assign(M + 1, 0);
-    for (std::size_t p = 0; p < P; ++p) ++by_z_start_[pairs_.z[p] + 1];
-    for (std::size_t i = 0; i < M; ++i) by_z_start_[i + 1] += by_z_start_[i];
+    const ChunkPlan plan = chunk_plan(J, model_.threads, 4096);
+    // by_z_fill_[c * M + i]: chunk c's count of pairs with measurement i, then its first slot.
+    by_z_fill_.assign(plan.chunks * M, 0);
+    parallel_chunks(J, plan, [&](std::size_t c, std::size_t first, std::size_t last) {
+      std::size_t* count = by_z_fill_.data() + c * M;
+      for (std::size_t p = pairs_.offsets[first]; p < pairs_.offsets[last]; ++p) ++count[pairs_.z[p]];
+    });
+    by_z_start_.resize(M + 1);
+    std::size_t next = 0;
+    for (std::size_t i = 0; i < M; ++i) {
+      by_z_start_[i] = next;
+      for (std::size_t c = 0; c < plan.chunks; ++c) {
+        const std::size_t n = by_z_fill_[c * M + i];
+        by_z_fill_[c * M + i] = next;
+        next += n;
+      }
+    }
+    by_z_start_[M] = next;
     by_z_owner_.resize(P);
     by_z_pair_.resize(P);
-    by_z_fill_.assign(by_z_start_.begin(), by_z_start_.end() - 1);
-    for (std::size_t j = 0; j < J; ++j)
-      for (std::size_t p = pairs_.offsets[j]; p < pairs_.offsets[j + 1]; ++p) {
-        const std::size_t k = by_z_fill_[pairs_.z[p]]++;
-        by_z_owner_[k] = static_cast<std::uint32_t>(j);
-        by_z_pair_[k] = static_cast<std::uint32_t>(p);
-      }
+    parallel_chunks(J, plan, [&](std::size_t c, std::size_t first, std::size_t last) {
+      std::size_t* fill = by_z_fill_.data() + c * M;
+      for (std::size_t j = first; j < last; ++j)
+        for (std::size_t p = pairs_.offsets[j]; p < pairs_.offsets[j + 1]; ++p) {
+          const std::size_t k = fill[pairs_.z[p]]++;
+          by_z_owner_[k] = static_cast<std::uint32_t>(j);
+          by_z_pair_[k] = static_cast<std::uint32_t>(p);
+        }
+    });
     const double log_kappa = std::log(model_.kappa);
     log_denominator_.resize(M * slots);
     parallel_chunks(M, chunk_plan(M, model_.threads, 256),
@@ -288,13 +312,6 @@ class GmPhdEngine {
                           log_denominator_[i * slots + s2] = acc[s2].value();
                       }
                     });
-  }
-
-  // log(p_D w_j) of every predicted component: the detection terms' common factor.
-  void detection_log_weights() {
-    const double log_pD = std::log(model_.p_D);
-    log_w_.resize(components_.size());
-    for (std::size_t j = 0; j < components_.size(); ++j) log_w_[j] = log_pD + std::log(components_[j].w);
   }
 
   // Per-chunk buffers of the emit step.
