@@ -14,8 +14,8 @@
 #include "imfphd/core/buffer_reuse.hpp"
 #include "imfphd/filters/gm_component.hpp"
 #include "imfphd/filters/parallel_for.hpp"
-#include "imfphd/filters/parallel_sort.hpp"
 #include "imfphd/models/filter_parameters.hpp"
+#include "imfphd/reduction/weight_rank.hpp"
 #include "imfphd/spatial/grid_index.hpp"
 
 namespace imfphd {
@@ -25,15 +25,6 @@ template <int NX>
 void prune(std::vector<GmComponent<NX>>& components, double T) {
   std::erase_if(components, [T](const GmComponent<NX>& c) { return !(c.w >= T); });
 }
-
-// A component's place in the greedy order: descending weight, ties by position.
-struct WeightRank {
-  double w;
-  std::uint32_t index;
-  friend bool operator<(const WeightRank& a, const WeightRank& b) {
-    return a.w > b.w || (a.w == b.w && a.index < b.index);
-  }
-};
 
 // Moment-matched merge of the components at `members` (the first is the heaviest, whose label
 // is kept). Per-model moments are merged too when the components carry them (section 3, step 6).
@@ -546,7 +537,7 @@ class MixtureReducer {
   }
 
   // order_[0, count): the `count` heaviest components, heaviest first, ties by position (NaN
-  // weights count as -inf). The order is total, so the parallel sort gives std::sort's result.
+  // weights count as -inf).
   // With `total`, also the sum of all the weights in index order (NaN if any is NaN).
   void rank_by_weight(const std::vector<Component>& components, std::size_t count, std::size_t threads,
                       double* total = nullptr) {
@@ -568,11 +559,8 @@ class MixtureReducer {
       for (const WeightRank& r : order_) *total += r.w;
       if (any_nan) *total = std::numeric_limits<double>::quiet_NaN();
     }
-    if (count < n) {
-      std::nth_element(order_.begin(), order_.begin() + static_cast<std::ptrdiff_t>(count), order_.end());
-      order_.resize(count);
-    }
-    parallel_sort(order_, threads, order_scratch_);
+    sort_by_weight(order_, order_scratch_);
+    if (count < n) order_.resize(count);
   }
 
   std::size_t parallel_merge_from_, serial_passes_from_;

@@ -1,0 +1,65 @@
+#pragma once
+// The greedy order of the mixture reduction (heaviest first, ties by position) and a sort into
+// it. Every scan ranks hundreds of thousands of components, where a comparison sort was one of
+// the costliest steps of the merge; a radix sort on the weights' bits gives the same order in a
+// few passes over memory.
+#include <array>
+#include <bit>
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace imfphd {
+
+// A component's place in the greedy order: descending weight, ties by position.
+struct WeightRank {
+  double w;
+  std::uint32_t index;
+  friend bool operator<(const WeightRank& a, const WeightRank& b) {
+    return a.w > b.w || (a.w == b.w && a.index < b.index);
+  }
+};
+
+// An integer whose ascending order is the descending order of w (w not NaN): the bits of a
+// double order like its value once negative values have all their bits flipped and positive
+// ones their sign bit set. -0 is taken as +0, since the two compare equal.
+inline std::uint64_t descending_weight_key(double w) {
+  constexpr std::uint64_t kSign = std::uint64_t{1} << 63;
+  const std::uint64_t bits = std::bit_cast<std::uint64_t>(w == 0.0 ? 0.0 : w);
+  const std::uint64_t ascending = (bits & kSign) ? ~bits : (bits | kSign);
+  return ~ascending;
+}
+
+// Sorts v (no NaN weights) into WeightRank's order, the result std::sort would give, provided v
+// lists equal weights in ascending index (as it does when filled in index order): a stable
+// least-significant-digit radix sort keeps them so. Digits on which all keys agree are skipped.
+inline void sort_by_weight(std::vector<WeightRank>& v, std::vector<WeightRank>& scratch) {
+  constexpr int kBits = 11;
+  constexpr std::size_t kBuckets = std::size_t{1} << kBits;
+  constexpr int kDigits = (64 + kBits - 1) / kBits;
+  const std::size_t n = v.size();
+  if (n < 2) return;
+  std::vector<std::array<std::size_t, kBuckets>> count(kDigits);
+  for (auto& c : count) c.fill(0);
+  for (const WeightRank& r : v) {
+    const std::uint64_t key = descending_weight_key(r.w);
+    for (int d = 0; d < kDigits; ++d) ++count[d][(key >> (d * kBits)) & (kBuckets - 1)];
+  }
+  scratch.resize(n);
+  for (int d = 0; d < kDigits; ++d) {
+    auto& c = count[d];
+    const std::uint64_t first_digit = (descending_weight_key(v.front().w) >> (d * kBits)) & (kBuckets - 1);
+    if (c[first_digit] == n) continue;  // every key has this digit: the pass would not move anything
+    std::size_t start = 0;
+    for (auto& bucket : c) {
+      const std::size_t k = bucket;
+      bucket = start;
+      start += k;
+    }
+    for (const WeightRank& r : v)
+      scratch[c[(descending_weight_key(r.w) >> (d * kBits)) & (kBuckets - 1)]++] = r;
+    v.swap(scratch);
+  }
+}
+
+}  // namespace imfphd
