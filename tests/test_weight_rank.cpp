@@ -46,11 +46,25 @@ TEST(WeightRank, RadixSortEqualsStdSortOnTiesZerosInfinitiesAndSubnormals) {
   const double inf = std::numeric_limits<double>::infinity();
   expect_std_sort_order({});
   expect_std_sort_order({0.5});
-  expect_std_sort_order({0.0, -0.0, 0.0, -0.0, 1.0, -inf, inf, -inf, inf,
-                         std::numeric_limits<double>::denorm_min(),
-                         -std::numeric_limits<double>::denorm_min()});
+  const std::vector<double> special = {0.0,
+                                       -0.0,
+                                       0.0,
+                                       -0.0,
+                                       1.0,
+                                       -inf,
+                                       inf,
+                                       -inf,
+                                       inf,
+                                       std::numeric_limits<double>::denorm_min(),
+                                       -std::numeric_limits<double>::denorm_min()};
+  expect_std_sort_order(special);
+  // The same values repeated past kRadixSortFrom, where the radix sort takes over from std::sort.
+  std::vector<double> many;
+  while (many.size() < kRadixSortFrom + 7) many.insert(many.end(), special.begin(), special.end());
+  expect_std_sort_order(many);
   std::mt19937_64 rng(11);
-  for (std::size_t n : {2u, 100u, 5000u, 200000u}) {
+  for (const std::size_t n :
+       std::vector<std::size_t>{2, 100, kRadixSortFrom - 1, kRadixSortFrom, 5000, 200000}) {
     std::vector<double> w(n);
     // A few distinct values, so that most of the order falls to the index, then spread weights
     // as the filter makes them, from the prune threshold to several targets' worth.

@@ -133,12 +133,12 @@ class GmPhdEngine {
     const auto M = static_cast<std::size_t>(Z.cols());
     if (rule_ == GmUpdateRule::kImf) {
       // Per-model normalisers kappa + p_D sum_t w_t q^u_t(z), indexed [z * L + u].
-      log_normalisers(M, L, [&](std::size_t j, std::size_t p, LogSumAccumulator* acc) {
-        for (std::size_t u = 0; u < L; ++u) acc[u].add(log_w_[j] + pairs_.log_q_of(p)[u]);
+      log_normalisers(M, L, [&](std::size_t j, std::size_t p, double* log_terms) {
+        for (std::size_t u = 0; u < L; ++u) log_terms[u] = log_w_[j] + pairs_.log_q_of(p)[u];
       });
     } else {
-      log_normalisers(M, 1, [&](std::size_t j, std::size_t p, LogSumAccumulator* acc) {
-        for (std::size_t u = 0; u < L; ++u) acc[0].add(log_w_[j] + log_delta_[u] + pairs_.log_q_of(p)[u]);
+      log_normalisers(M, 1, [&](std::size_t j, std::size_t p, double* log_terms) {
+        for (std::size_t u = 0; u < L; ++u) log_terms[u] = log_w_[j] + log_delta_[u] + pairs_.log_q_of(p)[u];
       });
     }
 
@@ -261,15 +261,19 @@ class GmPhdEngine {
     return {c.models[u].m, c.models[u].P};
   }
 
-  // Per-measurement normalisers kappa + p_D sum w q into log_denominator_[z * slots + s],
-  // accumulated for every measurement in the order (component, model) as the serial loop over
-  // the pairs would: each measurement's pairs are gathered in component order (a counting sort,
-  // each chunk of components counting and placing its own pairs after the earlier chunks'), and
-  // the measurements run in parallel.
-  template <class LogTerm>
-  void log_normalisers(std::size_t M, std::size_t slots, LogTerm&& log_term) {
+  // Per-measurement normalisers kappa + p_D sum w q into log_denominator_[z * slots + s]:
+  // log_terms(j, p, out) writes the L log terms of pair p (of component j), term u going to
+  // slot u (slots == L) or all to slot 0 (slots == 1). They are accumulated for every measurement
+  // in the order (component, model) as the serial loop over the pairs would: each measurement's
+  // terms are gathered in component order (a counting sort, each chunk of components counting and
+  // placing its own pairs after the earlier chunks'), and the measurements run in parallel. The
+  // terms themselves are placed, not the pairs they come from: summing then reads memory in
+  // order, where looking the pairs up read the terms of a large scan from all over memory.
+  template <class LogTerms>
+  void log_normalisers(std::size_t M, std::size_t slots, LogTerms&& log_terms) {
     const std::size_t J = components_.size();
     const std::size_t P = pairs_.pair_count();
+    const std::size_t L = model_.noise.size();
     const ChunkPlan plan = chunk_plan(J, model_.threads, 4096);
     // by_z_fill_[c * M + i]: chunk c's count of pairs with measurement i, then its first slot.
     by_z_fill_.assign(plan.chunks * M, 0);
@@ -288,16 +292,12 @@ class GmPhdEngine {
       }
     }
     by_z_start_[M] = next;
-    by_z_owner_.resize(P);
-    by_z_pair_.resize(P);
+    resize_for_overwrite(by_z_log_terms_, P * L);
     parallel_chunks(J, plan, [&](std::size_t c, std::size_t first, std::size_t last) {
       std::size_t* fill = by_z_fill_.data() + c * M;
       for (std::size_t j = first; j < last; ++j)
-        for (std::size_t p = pairs_.offsets[j]; p < pairs_.offsets[j + 1]; ++p) {
-          const std::size_t k = fill[pairs_.z[p]]++;
-          by_z_owner_[k] = static_cast<std::uint32_t>(j);
-          by_z_pair_[k] = static_cast<std::uint32_t>(p);
-        }
+        for (std::size_t p = pairs_.offsets[j]; p < pairs_.offsets[j + 1]; ++p)
+          log_terms(j, p, by_z_log_terms_.data() + fill[pairs_.z[p]]++ * L);
     });
     const double log_kappa = std::log(model_.kappa);
     log_denominator_.resize(M * slots);
@@ -306,8 +306,9 @@ class GmPhdEngine {
                       std::vector<LogSumAccumulator> acc(slots, LogSumAccumulator(log_kappa));
                       for (std::size_t i = first; i < last; ++i) {
                         std::fill(acc.begin(), acc.end(), LogSumAccumulator(log_kappa));
+                        const double* term = by_z_log_terms_.data() + by_z_start_[i] * L;
                         for (std::size_t k = by_z_start_[i]; k < by_z_start_[i + 1]; ++k)
-                          log_term(by_z_owner_[k], by_z_pair_[k], acc.data());
+                          for (std::size_t u = 0; u < L; ++u) acc[slots == 1 ? 0 : u].add(*term++);
                         for (std::size_t s2 = 0; s2 < slots; ++s2)
                           log_denominator_[i * slots + s2] = acc[s2].value();
                       }
@@ -527,7 +528,7 @@ class GmPhdEngine {
   GatingWorkspace gating_;
   std::vector<double> log_w_, log_denominator_;
   std::vector<std::size_t> by_z_start_, by_z_fill_;
-  std::vector<std::uint32_t> by_z_owner_, by_z_pair_;
+  std::vector<double> by_z_log_terms_;  // L per pair, in measurement order
   EmitScratch scratch_;
   std::vector<PerChunk<EmitScratch>> chunk_scratch_;
   std::vector<PerChunk<std::vector<Component>>> parts_;

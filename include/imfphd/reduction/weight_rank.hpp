@@ -3,6 +3,7 @@
 // it. Every scan ranks hundreds of thousands of components, where a comparison sort was one of
 // the costliest steps of the merge; a radix sort on the weights' bits gives the same order in a
 // few passes over memory.
+#include <algorithm>
 #include <array>
 #include <bit>
 #include <cstddef>
@@ -30,6 +31,11 @@ inline std::uint64_t descending_weight_key(double w) {
   return ~ascending;
 }
 
+// Below this many ranks std::sort is faster: the radix sort's fixed cost, clearing and summing
+// its digit counts, is about 6 us (measured on the paper scenario's 130 components: 6.4 us
+// against 0.75 us; equal near 3,000).
+inline constexpr std::size_t kRadixSortFrom = 2048;
+
 // Sorts v (no NaN weights) into WeightRank's order, the result std::sort would give, provided v
 // lists equal weights in ascending index (as it does when filled in index order): a stable
 // least-significant-digit radix sort keeps them so. Digits on which all keys agree are skipped.
@@ -39,6 +45,10 @@ inline void sort_by_weight(std::vector<WeightRank>& v, std::vector<WeightRank>& 
   constexpr int kDigits = (64 + kBits - 1) / kBits;
   const std::size_t n = v.size();
   if (n < 2) return;
+  if (n < kRadixSortFrom) {
+    std::sort(v.begin(), v.end());
+    return;
+  }
   std::vector<std::array<std::size_t, kBuckets>> count(kDigits);
   for (auto& c : count) c.fill(0);
   for (const WeightRank& r : v) {
