@@ -13,10 +13,13 @@ double log_gaussian_pdf(const Vector& x, const Vector& mean, const Matrix& cov);
 // True when M is square, finite, symmetric to a relative tolerance, and has a Cholesky factor.
 bool is_symmetric_positive_definite(const Matrix& M, double relative_tolerance = 1e-9);
 
-// Forces exact symmetry, (M + M') / 2; keeps round-off from accumulating over many scans.
+// Forces exact symmetry, (M + M') / 2; keeps round-off from accumulating over many scans. The
+// diagonal is left as it is (it is its own mean), so a variance near the largest double does not
+// overflow in the sum.
 template <class Derived>
 void symmetrize(Eigen::MatrixBase<Derived>& M) {
-  M = (0.5 * (M + M.transpose())).eval();
+  for (Eigen::Index i = 0; i < M.rows(); ++i)
+    for (Eigen::Index j = i + 1; j < M.cols(); ++j) M(i, j) = M(j, i) = 0.5 * (M(i, j) + M(j, i));
 }
 
 // Inverse of the chi-square CDF with `dof` degrees of freedom: the gate threshold for P_G.

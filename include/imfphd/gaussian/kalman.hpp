@@ -21,12 +21,18 @@ using MeasurementMatrix = Eigen::Matrix<double, NZ, NX>;
 template <int NX, int NZ>
 using GainMatrix = Eigen::Matrix<double, NX, NZ>;
 
-// m <- F m, P <- F P F' + Q (kept exactly symmetric).
+// m <- F m, P <- F P F' + Q (kept exactly symmetric). The products go through named
+// temporaries: written as one expression, Eigen evaluated the 4 x 4 triple product several
+// times slower, coefficient by coefficient.
 template <int NX>
 void kalman_predict(StateVector<NX>& m, StateCovariance<NX>& P, const StateCovariance<NX>& F,
                     const StateCovariance<NX>& Q) {
-  m = F * m;
-  P = F * P * F.transpose() + Q;
+  const StateVector<NX> Fm = F * m;
+  m = Fm;
+  StateCovariance<NX> FP;
+  FP.noalias() = F * P;
+  P = Q;
+  P.noalias() += FP * F.transpose();
   symmetrize(P);
 }
 
@@ -64,7 +70,9 @@ void kalman_innovation_terms(UpdateTerms<NX, NZ>& t, const StateVector<NX>& m, c
   t.log_norm = 0.0;
   t.eta.noalias() = H * m;
   t.eta += mu;
-  MeasurementCovariance<NZ> S = H * P * H.transpose() + R;
+  const Eigen::Matrix<double, NZ, NX> HP = H * P;
+  MeasurementCovariance<NZ> S = R;
+  S.noalias() += HP * H.transpose();
   symmetrize(S);
   t.S_diag = S.diagonal();
   if constexpr (NZ == 2) {
@@ -106,10 +114,16 @@ template <int NX, int NZ>
 void kalman_gain_terms(UpdateTerms<NX, NZ>& t, const StateCovariance<NX>& P,
                        const MeasurementMatrix<NZ, NX>& H, const MeasurementCovariance<NZ>& R) {
   if (!t.valid) return;
-  t.K = P * H.transpose() * t.S_inv;
+  const GainMatrix<NX, NZ> PHt = P * H.transpose();
+  t.K.noalias() = PHt * t.S_inv;
   // Joseph form: (I - K H) P (I - K H)' + K R K' stays symmetric positive definite under round-off.
-  const StateCovariance<NX> I_KH = StateCovariance<NX>::Identity(P.rows(), P.cols()) - t.K * H;
-  t.P_post = I_KH * P * I_KH.transpose() + t.K * R * t.K.transpose();
+  StateCovariance<NX> I_KH = StateCovariance<NX>::Identity(P.rows(), P.cols());
+  I_KH.noalias() -= t.K * H;
+  StateCovariance<NX> I_KH_P;
+  I_KH_P.noalias() = I_KH * P;
+  const GainMatrix<NX, NZ> KR = t.K * R;
+  t.P_post.noalias() = I_KH_P * I_KH.transpose();
+  t.P_post.noalias() += KR * t.K.transpose();
   symmetrize(t.P_post);
   t.valid = t.K.allFinite() && t.P_post.allFinite();
 }

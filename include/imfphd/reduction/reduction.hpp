@@ -86,35 +86,44 @@ GmComponent<NX> merge_members(const std::vector<GmComponent<NX>>& components,
   return merge_members<NX, Index>(components, std::span<const Index>(members));
 }
 
-// Squared Mahalanobis distance test (m_i - m_j)' P_j^-1 (m_i - m_j) <= U with P_j^-1 formed once
-// per head. A Cholesky factorisation first checks that P_j is positive definite; a head whose
-// covariance is not admits nothing but itself. Small fixed sizes invert in closed form.
+// Squared Mahalanobis distance test (m_i - m_j)' P_j^-1 (m_i - m_j) <= U. The Cholesky factor
+// P_j = L L' is formed once per head and each test solves L y = m_i - m_j by forward
+// substitution, d' P^-1 d being |y|^2: no inverse is formed, which was most of a gate's cost, and
+// the factorisation checks that P_j is positive definite. A head whose covariance is not (or
+// whose factor is not finite) admits nothing but itself.
 template <int NX>
 class MergeGate {
  public:
   MergeGate(const GmComponent<NX>& head, double U) : MergeGate(head.m, head.P, U) {}
   template <class Mean, class Covariance>
-  MergeGate(const Mean& m, const Covariance& P, double U) : m_(m), U_(U) {
+  MergeGate(const Mean& m, const Covariance& P, double U) : m_(m), y_(m.size()), U_(U) {
     const Eigen::LLT<StateCovariance<NX>> llt(P);
     ok_ = llt.info() == Eigen::Success;
     if (!ok_) return;
-    if constexpr (NX != Eigen::Dynamic && NX <= 4)
-      P_inv_ = StateCovariance<NX>(P).inverse();
-    else
-      P_inv_ = llt.solve(StateCovariance<NX>::Identity(P.rows(), P.cols()));
-    ok_ = P_inv_.allFinite();
+    L_ = llt.matrixL();
+    inverse_diagonal_ = L_.diagonal().cwiseInverse();
+    ok_ = L_.allFinite() && inverse_diagonal_.allFinite();
   }
   bool admits(const GmComponent<NX>& c) const { return admits_mean(c.m); }
   template <class Mean>
   bool admits_mean(const Mean& m) const {
     if (!ok_) return false;
-    const StateVector<NX> d = m - m_;
-    return d.dot(P_inv_ * d) <= U_;
+    const Eigen::Index n = m_.size();
+    double d2 = 0.0;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      double v = m[i] - m_[i];
+      for (Eigen::Index k = 0; k < i; ++k) v -= L_(i, k) * y_[k];
+      y_[i] = v * inverse_diagonal_[i];
+      d2 += y_[i] * y_[i];
+    }
+    return d2 <= U_;
   }
 
  private:
   StateVector<NX> m_;
-  StateCovariance<NX> P_inv_;
+  StateCovariance<NX> L_;
+  StateVector<NX> inverse_diagonal_;
+  mutable StateVector<NX> y_;  // the solve's scratch, so a dynamic-size test does not allocate
   double U_;
   bool ok_ = false;
 };
@@ -378,24 +387,27 @@ class MixtureReducer {
       return h >= 0.0 ? h : std::numeric_limits<double>::infinity();
     };
     Box b;
-    b.c0 = slot_coordinate(k, axis0);
+    b.c0 = slot_x_[k];
     b.h0 = half_width(axis0);
-    b.c1 = axis1 >= 0 ? slot_coordinate(k, axis1) : 0.0;
+    b.c1 = axis1 >= 0 ? slot_y_[k] : 0.0;
     b.h1 = axis1 >= 0 ? half_width(axis1) : 0.0;
     b.cells = grid_.cells_meeting(b.c0 - b.h0, b.c0 + b.h0, b.c1 - b.h1, b.c1 + b.h1);
     return b;
   }
 
   // Calls f(slot) for every component whose axis coordinates lie in the box of the head in slot
-  // k and for which keep(slot) holds, in slot order, and returns the number of slots looked at. The box test
-  // is implied by the gate's and cheaper. Its outcome is unpredictable, so a row is filtered without branches
-  // into a short list first: a mispredicted branch per slot cost more than the rest of the search.
+  // k and for which keep(slot) holds, in slot order, and returns the number of slots looked at.
+  // The box test is implied by the gate's and cheaper. Its outcome is unpredictable, so a row is
+  // filtered without branches into a short list first: a mispredicted branch per slot cost more
+  // than the rest of the search. The coordinates are read from their own arrays, two doubles per
+  // slot, where the slots' means would bring in four.
   template <class Keep, class F>
   std::size_t visit_box(std::size_t k, double U, int axis0, int axis1, Keep&& keep, F&& f) const {
     const Box b = box_of(k, U, axis0, axis1);
-    const int axis1_or_0 = axis1 >= 0 ? axis1 : axis0;
+    // With one axis every slot's second coordinate is 0, and an infinite half-width admits it.
     const double h1 = axis1 >= 0 ? b.h1 : std::numeric_limits<double>::infinity();
-    const double c1 = axis1 >= 0 ? b.c1 : 0.0;
+    const double* xs = slot_x_.data();
+    const double* ys = slot_y_.data();
     constexpr std::size_t kBlock = 64;
     std::uint32_t kept[kBlock];
     std::size_t looked_at = 0;
@@ -405,13 +417,11 @@ class MixtureReducer {
         const std::size_t last = std::min(end, first + kBlock);
         std::size_t n = 0;
         for (std::size_t k2 = first; k2 < last; ++k2) {
-          // With one axis, the second test reads axis0 again against an infinite half-width:
-          // true for any finite coordinate, and a NaN fails the first test anyway.
-          const auto in_0 = static_cast<unsigned>(std::abs(slot_coordinate(k2, axis0) - b.c0) <= b.h0);
-          const auto in_1 =
-              static_cast<unsigned>(std::abs(slot_coordinate(k2, axis1_or_0) - c1) <= h1 || axis1 < 0);
+          // A NaN coordinate fails its test.
+          const auto in_box = static_cast<unsigned>(std::abs(xs[k2] - b.c0) <= b.h0) &
+                              static_cast<unsigned>(std::abs(ys[k2] - b.c1) <= h1);
           kept[n] = static_cast<std::uint32_t>(k2);
-          n += in_0 & in_1 & static_cast<unsigned>(keep(k2));
+          n += in_box & static_cast<unsigned>(keep(k2));
         }
         for (std::size_t i = 0; i < n; ++i) f(kept[i]);
       }
@@ -420,9 +430,6 @@ class MixtureReducer {
   }
 
   std::size_t stride() const { return NX == Eigen::Dynamic ? nx_ : static_cast<std::size_t>(NX); }
-  double slot_coordinate(std::size_t k, int axis) const {
-    return slot_mean_[k * stride() + static_cast<std::size_t>(axis)];
-  }
   Eigen::Map<const StateVector<NX>> slot_mean(std::size_t k) const {
     return {slot_mean_.data() + k * stride(), static_cast<Eigen::Index>(nx_)};
   }
@@ -460,11 +467,11 @@ class MixtureReducer {
       const auto& staged = staged_[(a + kFetchSlotsAhead) % kStages];
       if (staged.valid)
         grid_.for_each_row(staged.cells, [&](std::size_t begin, std::size_t end) {
-          const double* first = slot_mean_.data() + begin * stride();
-          const double* last = slot_mean_.data() + end * stride();
           if (end == begin) return;
-          for (const double* p = first; p < last; p += 8) __builtin_prefetch(p);
-          __builtin_prefetch(last - 1);
+          for (const double* xs : {slot_x_.data(), slot_y_.data()}) {
+            for (const double* p = xs + begin; p < xs + end; p += 8) __builtin_prefetch(p);
+            __builtin_prefetch(xs + end - 1);
+          }
           __builtin_prefetch(used_.data() + begin);
         });
     }
@@ -522,6 +529,8 @@ class MixtureReducer {
     const auto& items = grid_.items();
     slot_rank_.resize(J);
     slot_mean_.resize(J * nx_);
+    slot_x_.resize(J);
+    slot_y_.resize(J);
     slot_of_rank_.resize(J);
     slot_cov_.resize(J * nx_ * nx_);
     parallel_chunks(J, plan, [&](std::size_t, std::size_t first, std::size_t last) {
@@ -531,6 +540,8 @@ class MixtureReducer {
         slot_rank_[k] = rank_[i];
         slot_of_rank_[rank_[i]] = static_cast<std::uint32_t>(k);
         std::copy_n(in[i].m.data(), nx_, slot_mean_.data() + k * nx_);
+        slot_x_[k] = in[i].m[axis0];
+        slot_y_[k] = axis1 >= 0 ? in[i].m[axis1] : 0.0;
         std::copy_n(in[i].P.data(), nx_ * nx_, slot_cov_.data() + k * nx_ * nx_);
       }
     });
@@ -570,6 +581,7 @@ class MixtureReducer {
   std::vector<std::uint64_t> admitted_slots_;
   std::vector<PerChunk<std::vector<std::uint32_t>>> admitted_parts_;
   std::vector<double> x_, y_, slot_mean_, slot_cov_;
+  std::vector<double> slot_x_, slot_y_;  // the indexed coordinates, in slot order
   std::size_t nx_ = 0;
   std::vector<unsigned char> used_;
   GridIndex grid_;
