@@ -28,19 +28,42 @@ struct GatedPairs {
   const double* log_q_of(std::size_t pair) const { return log_q.data() + pair * models; }
 };
 
+// The squared Mahalanobis distance of z from each valid model's eta (d2[u], for u below
+// kModelsWithDistances) and the least of them: the union of the per-model gates holds z when
+// that least one is within the threshold.
+inline constexpr std::size_t kModelsWithDistances = 16;
+template <int NX, int NZ>
+double least_distance_squared(const UpdateTerms<NX, NZ>* t, std::size_t L, const MeasurementVector<NZ>& z,
+                              double* d2) {
+  double d2_min = std::numeric_limits<double>::infinity();
+  for (std::size_t u = 0; u < L; ++u) {
+    if (!t[u].valid) continue;
+    const double d = t[u].distance_squared(z);
+    if (u < kModelsWithDistances) d2[u] = d;
+    d2_min = std::min(d2_min, d);
+  }
+  return d2_min;
+}
+
+// Records the pair (j, z) with log q^u for every model, from the distances d2 of
+// least_distance_squared.
+template <int NX, int NZ>
+void record_pair(const UpdateTerms<NX, NZ>* t, std::size_t L, const MeasurementVector<NZ>& z,
+                 const double* d2, std::uint32_t index, GatedPairs& out) {
+  out.z.push_back(index);
+  for (std::size_t u = 0; u < L; ++u)
+    out.log_q.push_back(
+        t[u].valid ? t[u].log_likelihood_at(u < kModelsWithDistances ? d2[u] : t[u].distance_squared(z))
+                   : -std::numeric_limits<double>::infinity());
+}
+
 // terms[j * L + u] are component j's update terms under model u.
 template <int NX, int NZ>
 void score_pair(const std::vector<UpdateTerms<NX, NZ>>& terms, std::size_t j, std::size_t L,
                 const MeasurementVector<NZ>& z, double threshold, std::uint32_t index, GatedPairs& out) {
-  double d2_min = std::numeric_limits<double>::infinity();
   const UpdateTerms<NX, NZ>* t = terms.data() + j * L;
-  for (std::size_t u = 0; u < L; ++u)
-    if (t[u].valid) d2_min = std::min(d2_min, t[u].distance_squared(z));
-  if (!(d2_min <= threshold)) return;
-  out.z.push_back(index);
-  for (std::size_t u = 0; u < L; ++u)
-    out.log_q.push_back(t[u].valid ? t[u].log_likelihood_at(t[u].distance_squared(z))
-                                   : -std::numeric_limits<double>::infinity());
+  double d2[kModelsWithDistances];
+  if (least_distance_squared(t, L, z, d2) <= threshold) record_pair(t, L, z, d2, index, out);
 }
 
 // Every component against every measurement: the exact reference for the indexed gate.
@@ -52,10 +75,13 @@ void gate_brute_force(const std::vector<UpdateTerms<NX, NZ>>& terms, std::size_t
   out.log_q.clear();
   const std::size_t J = L == 0 ? 0 : terms.size() / L;
   out.offsets.assign(J + 1, 0);
+  double d2[kModelsWithDistances];
   for (std::size_t j = 0; j < J; ++j) {
+    const UpdateTerms<NX, NZ>* t = terms.data() + j * L;
     for (Eigen::Index i = 0; i < Z.cols(); ++i) {
       const MeasurementVector<NZ> z = Z.col(i);
-      score_pair(terms, j, L, z, threshold, static_cast<std::uint32_t>(i), out);
+      if (least_distance_squared(t, L, z, d2) <= threshold)
+        record_pair(t, L, z, d2, static_cast<std::uint32_t>(i), out);
     }
     out.offsets[j + 1] = out.z.size();
   }
@@ -129,13 +155,18 @@ void gate_range_indexed(const std::vector<UpdateTerms<NX, NZ>>& terms, std::size
   }
 }
 
+// Below this many measurements gate_indexed tests every pair, as gate_brute_force does.
+inline constexpr std::size_t kIndexMeasurementsFrom = 32;
+
 // Indexed gating over all components, in `threads` chunks whose pair lists are joined in order:
 // the result equals gate_brute_force's for any thread count. Without a finite gate every pair counts.
 template <int NX, int NZ>
 void gate_indexed(const std::vector<UpdateTerms<NX, NZ>>& terms, std::size_t L,
                   const MeasurementColumns<NZ>& Z, double threshold, std::size_t threads, GatedPairs& out,
                   GatingWorkspace& ws) {
-  if (!std::isfinite(threshold) || Z.rows() == 0)
+  // A few measurements are tested faster one by one than looked up (the paper's scan has 13).
+  if (!std::isfinite(threshold) || Z.rows() == 0 ||
+      static_cast<std::size_t>(Z.cols()) < kIndexMeasurementsFrom)
     return gate_brute_force<NX, NZ>(terms, L, Z, threshold, out);
   const std::size_t J = L == 0 ? 0 : terms.size() / L;
   index_measurements<NZ>(Z, ws);

@@ -239,8 +239,10 @@ class MixtureReducer {
     head_begin_.clear();
     for (auto& staged : staged_) staged.valid = false;
     std::optional<MergeGate<NX>> gate;
+    // A small mixture's slots stay in the cache, where fetching ahead only costs its box lookups.
+    const bool fetch_ahead = J >= kFetchAheadFrom;
     for (std::size_t a = 0; a < J; ++a) {
-      prefetch_ahead(in, a, U, axis0, axis1);
+      if (fetch_ahead) prefetch_ahead(in, a, U, axis0, axis1);
       const std::size_t k = slot_of_rank_[a];
       if (used_[k]) continue;
       used_[k] = 1;
@@ -441,6 +443,7 @@ class MixtureReducer {
   // The head loop visits ranks in weight order, scattered in memory, and would wait on every
   // load. So it fetches in three stages ahead of itself: a later head's component and slot; the
   // grid row starts of its box; the slots of those rows. Heads found merged by then are skipped.
+  static constexpr std::size_t kFetchAheadFrom = 8192;
   static constexpr std::size_t kFetchComponentAhead = 24;
   static constexpr std::size_t kFetchRowsAhead = 12;
   static constexpr std::size_t kFetchSlotsAhead = 4;
