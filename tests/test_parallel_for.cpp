@@ -1,9 +1,12 @@
 // parallel_chunks: every chunk runs exactly once over its own range, whatever the thread count,
-// and a chunk's exception reaches the caller.
+// and a chunk's exception reaches the caller. The thread pool under it: every worker runs once,
+// a job inside a job and jobs from several callers at once still get done.
 #include <gtest/gtest.h>
 
 #include <atomic>
 #include <stdexcept>
+#include <thread>
+#include <vector>
 
 #include "imfphd/filters/parallel_for.hpp"
 
@@ -49,6 +52,58 @@ TEST(ParallelFor, AChunksExceptionReachesTheCaller) {
                  std::runtime_error);
     EXPECT_LT(done, 16);
   }
+}
+
+TEST(ThreadPool, EveryWorkerRunsOnceAndWorkerZeroOnTheCaller) {
+  ThreadPool pool;
+  for (std::size_t workers : {1u, 2u, 3u, 2u, 5u}) {
+    std::vector<std::atomic<int>> ran(workers);
+    std::vector<std::thread::id> ids(workers);
+    const auto work = [&](std::size_t w) {
+      ++ran[w];
+      ids[w] = std::this_thread::get_id();
+    };
+    ASSERT_TRUE(pool.try_run(workers, work));
+    for (std::size_t w = 0; w < workers; ++w) EXPECT_EQ(ran[w], 1) << workers << " workers, worker " << w;
+    EXPECT_EQ(ids[0], std::this_thread::get_id());
+    for (std::size_t w = 1; w < workers; ++w) EXPECT_NE(ids[w], ids[0]);
+  }
+}
+
+TEST(ThreadPool, AJobInsideAJobIsRefusedAndParallelChunksStillRunsIt) {
+  ThreadPool pool;
+  std::atomic<int> refused{0};
+  const auto inner = [](std::size_t) {};
+  const auto outer = [&](std::size_t) {
+    if (!pool.try_run(2, inner)) ++refused;
+  };
+  ASSERT_TRUE(pool.try_run(2, outer));
+  EXPECT_EQ(refused, 2);
+  // parallel_chunks inside parallel_chunks (the shared pool busy with the outer one).
+  std::vector<std::atomic<int>> seen(64 * 64);
+  parallel_chunks(64, ChunkPlan{8, 2}, [&](std::size_t, std::size_t first, std::size_t last) {
+    for (std::size_t i = first; i < last; ++i)
+      parallel_chunks(64, ChunkPlan{4, 2}, [&](std::size_t, std::size_t f2, std::size_t l2) {
+        for (std::size_t k = f2; k < l2; ++k) ++seen[i * 64 + k];
+      });
+  });
+  for (std::size_t i = 0; i < seen.size(); ++i) ASSERT_EQ(seen[i], 1) << i;
+}
+
+TEST(ThreadPool, CallersOnSeveralThreadsEachGetTheirWholeResult) {
+  constexpr std::size_t kCallers = 4, kRounds = 200, kN = 5000;
+  std::vector<std::vector<int>> seen(kCallers, std::vector<int>(kN, 0));
+  std::vector<std::thread> callers;
+  for (std::size_t t = 0; t < kCallers; ++t)
+    callers.emplace_back([&, t] {
+      for (std::size_t round = 0; round < kRounds; ++round)
+        parallel_chunks(kN, ChunkPlan{8, 2}, [&](std::size_t, std::size_t first, std::size_t last) {
+          for (std::size_t i = first; i < last; ++i) ++seen[t][i];
+        });
+    });
+  for (auto& c : callers) c.join();
+  for (std::size_t t = 0; t < kCallers; ++t)
+    for (std::size_t i = 0; i < kN; ++i) ASSERT_EQ(seen[t][i], static_cast<int>(kRounds)) << t << " " << i;
 }
 
 }  // namespace

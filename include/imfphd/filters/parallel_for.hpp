@@ -1,6 +1,6 @@
 #pragma once
-// [0, n) cut into contiguous chunks run on std::threads. Callers write each chunk's results into
-// its own slot and combine the slots in chunk order, so the output does not depend on the thread
+// [0, n) cut into contiguous chunks run on the shared thread pool's workers. Callers write each chunk's
+// results into its own slot and combine the slots in chunk order, so the output does not depend on the thread
 // count. There are several chunks per thread, handed out as threads come free: per-item costs are
 // uneven (births have wide gates; the heaviest components, listed first, keep the most terms), and
 // one chunk per thread left one thread doing most of the work.
@@ -10,6 +10,8 @@
 #include <exception>
 #include <thread>
 #include <vector>
+
+#include "imfphd/filters/thread_pool.hpp"
 
 namespace imfphd {
 
@@ -62,11 +64,14 @@ void parallel_chunks(std::size_t n, ChunkPlan plan, F&& f) {
       next = plan.chunks;  // the others stop after their current chunk
     }
   };
-  std::vector<std::thread> pool;
-  pool.reserve(plan.threads - 1);
-  for (std::size_t t = 1; t < plan.threads; ++t) pool.emplace_back(work, t);
-  work(0);
-  for (auto& t : pool) t.join();
+  if (!ThreadPool::shared().try_run(plan.threads, work)) {
+    // The pool is running another job (another caller's, or this one's from inside a chunk).
+    std::vector<std::thread> threads;
+    threads.reserve(plan.threads - 1);
+    for (std::size_t t = 1; t < plan.threads; ++t) threads.emplace_back(work, t);
+    work(0);
+    for (auto& t : threads) t.join();
+  }
   for (const auto& e : errors)
     if (e) std::rethrow_exception(e);
 }
