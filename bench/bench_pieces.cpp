@@ -1,10 +1,15 @@
 // The pieces of one IMF-GM-PHD scan on the paper world tiled 25 times (about 2,500 components and
 // 350 measurements), so a regression shows which piece it comes from: the Kalman update terms
-// of one component and model, the indexed and brute-force gates, and the bucketed and brute-force
-// merges of the updated mixture.
+// of one component and model, the indexed and brute-force gates, the bucketed and brute-force
+// merges of the updated mixture, and the weight sort under them.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <cstdint>
+#include <vector>
+
 #include "imfphd/filters/gm_engine.hpp"
+#include "imfphd/reduction/weight_rank.hpp"
 #include "imfphd/sim/simulate.hpp"
 
 namespace imfphd {
@@ -106,6 +111,21 @@ void BM_MergeBruteForce(benchmark::State& state) {
     benchmark::DoNotOptimize(merge_brute_force(p.updated, p.model.reduction.merge_threshold));
 }
 BENCHMARK(BM_MergeBruteForce)->Unit(benchmark::kMillisecond);
+
+// The weight order of the updated mixture's first `n` components (n at most its size): std::sort
+// below kRadixSortFrom, the radix sort from there.
+void BM_SortByWeight(benchmark::State& state) {
+  const auto& p = pieces();
+  const auto n = std::min(static_cast<std::size_t>(state.range(0)), p.updated.size());
+  std::vector<WeightRank> ranks(n), scratch;
+  for (auto _ : state) {
+    for (std::size_t i = 0; i < n; ++i) ranks[i] = {p.updated[i].w, static_cast<std::uint32_t>(i)};
+    sort_by_weight(ranks, scratch);
+    benchmark::DoNotOptimize(ranks.data());
+  }
+  state.counters["ranks"] = static_cast<double>(n);
+}
+BENCHMARK(BM_SortByWeight)->Arg(128)->Arg(2047)->Arg(2048)->Arg(4000)->Arg(1 << 20)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace imfphd

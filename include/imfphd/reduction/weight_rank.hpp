@@ -32,8 +32,9 @@ inline std::uint64_t descending_weight_key(double w) {
 }
 
 // Below this many ranks std::sort is faster: the radix sort's fixed cost, clearing and summing
-// its digit counts, is about 6 us (measured on the paper scenario's 130 components: 6.4 us
-// against 0.75 us; equal near 3,000).
+// its digit counts, is about 6 us. `imfphd_bench --benchmark_filter=SortByWeight` (weights of
+// an updated 25-tile mixture), each sort alone: 128 ranks 1.4 us against 7.0 us; 2,047 ranks
+// 30.6 against 28.3 us; 4,000 ranks 65.7 against 50.8 us.
 inline constexpr std::size_t kRadixSortFrom = 2048;
 
 // Sorts v (no NaN weights) into WeightRank's order, the result std::sort would give, provided v
