@@ -30,6 +30,80 @@ std::vector<C4> random_components(std::size_t n, std::mt19937_64& rng) {
   return out;
 }
 
+// The gate's forward substitution on its own Cholesky factor against d' P^-1 d from Eigen's LDLT,
+// for covariances from well to badly conditioned (condition numbers up to about 1e12), fixed and
+// dynamic size. Points within a relative 1e-6 of the threshold are left out: there round-off
+// may decide either way.
+TEST(MergeGate, AgreesWithTheMahalanobisDistanceFromAnLdltSolve) {
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  std::uniform_real_distribution<double> log_scale(-6.0, 6.0);
+  const double U = 4.0;
+  int inside = 0, outside = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    StateCovariance<4> A;
+    for (int i = 0; i < 16; ++i) A.data()[i] = normal(rng);
+    const Eigen::HouseholderQR<StateCovariance<4>> qr(A);
+    const StateCovariance<4> Q = qr.householderQ();
+    StateVector<4> eigen;
+    for (int i = 0; i < 4; ++i) eigen[i] = std::pow(10.0, log_scale(rng));
+    StateCovariance<4> P = Q * eigen.asDiagonal() * Q.transpose();
+    symmetrize(P);
+    StateVector<4> head;
+    for (int i = 0; i < 4; ++i) head[i] = 100.0 * normal(rng);
+    const MergeGate<4> gate(head, P, U);
+    const Matrix P_dynamic = P;
+    const Vector head_dynamic = head;
+    const MergeGate<Eigen::Dynamic> gate_dynamic(head_dynamic, P_dynamic, U);
+    const Eigen::LDLT<StateCovariance<4>> ldlt(P);
+    for (int point = 0; point < 20; ++point) {
+      // Points spread around the head in P's own shape, so both sides of U are hit.
+      StateVector<4> unit;
+      for (int i = 0; i < 4; ++i) unit[i] = normal(rng);
+      const StateVector<4> m = head + 1.3 * (Q * (eigen.cwiseSqrt().asDiagonal() * unit));
+      const StateVector<4> d = m - head;
+      const double d2 = d.dot(ldlt.solve(d));
+      if (std::abs(d2 - U) <= 1e-6 * U) continue;
+      const bool expected = d2 <= U;
+      EXPECT_EQ(gate.admits_mean(m), expected) << "trial " << trial << " d2 " << d2;
+      EXPECT_EQ(gate_dynamic.admits_mean(Vector(m)), expected) << "trial " << trial << " d2 " << d2;
+      (expected ? inside : outside)++;
+    }
+  }
+  EXPECT_GT(inside, 1000);
+  EXPECT_GT(outside, 1000);
+}
+
+// A covariance that is not positive definite, or not finite, gives a gate that admits nothing,
+// not even its own mean (the merge then keeps such a head alone).
+TEST(MergeGate, AdmitsNothingUnderACovarianceThatIsNotPositiveDefinite) {
+  const StateVector<4> head = StateVector<4>::Zero();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double inf = std::numeric_limits<double>::infinity();
+  std::vector<StateCovariance<4>> bad;
+  bad.push_back(StateCovariance<4>::Zero());
+  StateCovariance<4> indefinite = StateCovariance<4>::Identity();
+  indefinite(3, 3) = -1.0;
+  bad.push_back(indefinite);
+  StateCovariance<4> singular = StateCovariance<4>::Identity();
+  singular(2, 3) = singular(3, 2) = 1.0;  // rows 2 and 3 equal
+  singular(2, 2) = singular(3, 3) = 1.0;
+  bad.push_back(singular);
+  StateCovariance<4> with_nan = StateCovariance<4>::Identity();
+  with_nan(1, 0) = with_nan(0, 1) = nan;
+  bad.push_back(with_nan);
+  StateCovariance<4> with_inf = StateCovariance<4>::Identity();
+  with_inf(2, 2) = inf;
+  bad.push_back(with_inf);
+  for (std::size_t b = 0; b < bad.size(); ++b) {
+    const MergeGate<4> gate(head, bad[b], 4.0);
+    EXPECT_FALSE(gate.admits_mean(head)) << "covariance " << b;
+    EXPECT_FALSE(gate.admits_mean(StateVector<4>::Constant(1e-3))) << "covariance " << b;
+  }
+  const MergeGate<4> good(head, StateCovariance<4>::Identity(), 4.0);
+  EXPECT_TRUE(good.admits_mean(head));
+}
+
 TEST(Reduction, MergePreservesMass) {
   std::mt19937_64 rng(3);
   const auto components = random_components(60, rng);

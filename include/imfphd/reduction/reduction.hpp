@@ -96,13 +96,9 @@ class MergeGate {
  public:
   MergeGate(const GmComponent<NX>& head, double U) : MergeGate(head.m, head.P, U) {}
   template <class Mean, class Covariance>
-  MergeGate(const Mean& m, const Covariance& P, double U) : m_(m), y_(m.size()), U_(U) {
-    const Eigen::LLT<StateCovariance<NX>> llt(P);
-    ok_ = llt.info() == Eigen::Success;
-    if (!ok_) return;
-    L_ = llt.matrixL();
-    inverse_diagonal_ = L_.diagonal().cwiseInverse();
-    ok_ = L_.allFinite() && inverse_diagonal_.allFinite();
+  MergeGate(const Mean& m, const Covariance& P, double U)
+      : m_(m), L_(m.size(), m.size()), inverse_diagonal_(m.size()), y_(m.size()), U_(U) {
+    ok_ = factor(P);
   }
   bool admits(const GmComponent<NX>& c) const { return admits_mean(c.m); }
   template <class Mean>
@@ -120,8 +116,36 @@ class MergeGate {
   }
 
  private:
+  // The lower Cholesky factor of P's lower triangle, column by column (the textbook
+  // Cholesky-Banachiewicz order). Written out because a gate is formed for nearly every component
+  // of a large merge, and Eigen's LLT, built for any size, took about three times as long on the
+  // fixed 4 x 4. False if P is not positive definite (a pivot <= 0 or NaN) or the factor is not
+  // finite.
+  template <class Covariance>
+  bool factor(const Covariance& P) {
+    const Eigen::Index n = m_.size();
+    for (Eigen::Index j = 0; j < n; ++j) {
+      double pivot = P(j, j);
+      for (Eigen::Index k = 0; k < j; ++k) pivot -= L_(j, k) * L_(j, k);
+      if (!(pivot > 0.0)) return false;
+      const double l = std::sqrt(pivot);  // 1 / l cannot overflow: l >= sqrt(the least subnormal)
+      if (!std::isfinite(l)) return false;
+      const double inverse = 1.0 / l;
+      L_(j, j) = l;
+      inverse_diagonal_[j] = inverse;
+      for (Eigen::Index i = j + 1; i < n; ++i) {
+        double v = P(i, j);
+        for (Eigen::Index k = 0; k < j; ++k) v -= L_(i, k) * L_(j, k);
+        v *= inverse;
+        if (!std::isfinite(v)) return false;
+        L_(i, j) = v;
+      }
+    }
+    return true;
+  }
+
   StateVector<NX> m_;
-  StateCovariance<NX> L_;
+  StateCovariance<NX> L_;  // lower triangle only
   StateVector<NX> inverse_diagonal_;
   mutable StateVector<NX> y_;  // the solve's scratch, so a dynamic-size test does not allocate
   double U_;
