@@ -20,7 +20,8 @@ std::vector<GmComponent<4>> clustered(Rng& rng, std::size_t clusters, std::size_
       const double spread = std::pow(10.0, 2.0 * uniform01(rng) - 1.0);
       g.m << cx + spread * standard_normal(rng), standard_normal(rng), cy + spread * standard_normal(rng),
           standard_normal(rng);
-      Eigen::Matrix4d A = Eigen::Matrix4d::Random();
+      Eigen::Matrix4d A;  // from rng, not Eigen's Random(): the tests must not depend on their order
+      for (int e = 0; e < 16; ++e) A.data()[e] = 2.0 * uniform01(rng) - 1.0;
       g.P = std::pow(10.0, 2.0 * uniform01(rng) - 1.0) *
             (A * A.transpose() + 0.1 * Eigen::Matrix4d::Identity());
       g.label = static_cast<Label>(out.size() + 1);
@@ -52,9 +53,9 @@ void expect_same(const std::vector<GmComponent<4>>& a, const std::vector<GmCompo
     ASSERT_TRUE(same(a[j].P, b[j].P)) << j;
     ASSERT_EQ(a[j].models.size(), b[j].models.size());
     for (std::size_t u = 0; u < a[j].models.size(); ++u) {
-      ASSERT_EQ(a[j].models[u].theta, b[j].models[u].theta);
-      ASSERT_TRUE(a[j].models[u].m == b[j].models[u].m);
-      ASSERT_TRUE(a[j].models[u].P == b[j].models[u].P);
+      ASSERT_TRUE(same(a[j].models[u].theta, b[j].models[u].theta)) << j;
+      ASSERT_TRUE(same(a[j].models[u].m, b[j].models[u].m)) << j;
+      ASSERT_TRUE(same(a[j].models[u].P, b[j].models[u].P)) << j;
     }
   }
 }

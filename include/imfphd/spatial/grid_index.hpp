@@ -123,9 +123,12 @@ class GridIndex {
   }
 
  private:
+  // floor((v - lo) / cell), clamped to the axis's cells (NaN to cell 0). Below 1 the cell is 0,
+  // and from 1 on truncation is floor: so no call to floor, which the baseline x86-64 build
+  // cannot inline.
   std::size_t clamp_axis(double v, int axis) const {
-    const double c = std::floor((v - lo_[axis]) * inv_cell_);
-    if (!(c > 0.0)) return 0;
+    const double c = (v - lo_[axis]) * inv_cell_;
+    if (!(c >= 1.0)) return 0;
     const auto last = static_cast<double>(cells_[axis] - 1);
     return static_cast<std::size_t>(std::min(c, last));
   }
