@@ -132,5 +132,46 @@ TEST(GmPhd, ZeroClutterAndFarMeasurementGiveNoNaN) {
   }
 }
 
+// reduce() prunes whatever did not come straight from update(): a mixture set by the caller,
+// and weights that prediction (p_S) took below T. After update() every weight is already at least
+// T and the prune pass is skipped; the result must be the same.
+TEST(GmPhd, ReducePrunesTheMixtureSetByTheCallerAndAfterPrediction) {
+  TrackingModel model = paper_scenario().model;
+  model.birth.components.clear();
+  model.reduction.prune_threshold = 1e-3;
+  for (FilterKind kind : {FilterKind::kGmPhdMatched, FilterKind::kImfGmPhd, FilterKind::kMixtureGmPhd}) {
+    SCOPED_TRACE(filter_name(kind));
+    auto filter = make_gm_filter(kind, model);
+    IntensityComponent light, heavy;
+    light.w = 5e-4;  // below T as set
+    light.m = Vector{{10.0, 1.0, 20.0, -1.0}};
+    light.P = Matrix::Identity(4, 4);
+    heavy = light;
+    heavy.w = 1.0;
+    heavy.m = Vector{{150.0, 1.0, 150.0, -1.0}};
+    filter->set_intensity({light, heavy});
+    filter->reduce();
+    ASSERT_EQ(filter->intensity().size(), 1u);
+    EXPECT_EQ(filter->intensity()[0].w, 1.0);
+
+    light.w = 1.001e-3;  // above T, but p_S = 0.99 takes it below
+    filter->set_intensity({light, heavy});
+    filter->predict();
+    filter->reduce();
+    ASSERT_EQ(filter->intensity().size(), 1u);
+
+    // update() builds no term below T: its reduce() keeps exactly what a prune would keep.
+    filter->set_intensity({light, heavy});
+    filter->predict();
+    MeasurementSet Z(2, 1);
+    Z << 151.0, 149.0;
+    filter->update(Z);
+    for (const auto& c : filter->intensity()) EXPECT_GE(c.w, 1e-3);
+    filter->reduce();
+    EXPECT_FALSE(filter->intensity().empty());
+    for (const auto& c : filter->intensity()) EXPECT_GE(c.w, 1e-3);
+  }
+}
+
 }  // namespace
 }  // namespace imfphd

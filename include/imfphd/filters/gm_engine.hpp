@@ -58,7 +58,11 @@ class GmPhdEngine {
 
   const Model& model() const { return model_; }
   GmUpdateRule rule() const { return rule_; }
-  std::vector<Component>& components() { return components_; }
+  // Handing out the mixture for change voids what update() vouched for (see pruned_).
+  std::vector<Component>& components() {
+    pruned_ = false;
+    return components_;
+  }
   const std::vector<Component>& components() const { return components_; }
   Label next_label() const { return next_label_; }
   void set_next_label(Label label) { next_label_ = label; }
@@ -68,6 +72,7 @@ class GmPhdEngine {
 
   // Survival, spawning and birth (section 2 "Predict"; section 3 steps 1-3 for IMF).
   void predict() {
+    pruned_ = false;  // p_S may take weights below T
     const auto survive = [&](Component& c) {
       if (tracks_models()) interact(c);
       c.w *= model_.p_S;
@@ -170,6 +175,7 @@ class GmPhdEngine {
     }
     last_updated_size_ = next_.size();
     components_.swap(next_);
+    pruned_ = true;  // emit_updated built no term below T (nor a NaN weight)
   }
 
   void reduce() {
@@ -177,7 +183,8 @@ class GmPhdEngine {
       reducer_.reduce(components_, model_.reduction, -1, -1);
     else
       reducer_.reduce(components_, model_.reduction, model_.merge_axes[0], model_.merge_axes[1],
-                      model_.threads);
+                      model_.threads, pruned_);
+    pruned_ = false;
   }
 
   // Every component with w above the threshold gives round(w) copies of its mean (Vo & Ma).
@@ -535,6 +542,9 @@ class GmPhdEngine {
   std::vector<std::size_t> part_base_;
   std::size_t last_updated_size_ = 0;
   MixtureReducer<NX> reducer_;
+  // True from update() until the mixture may have changed: every weight is then >= T, so
+  // reduce() need not prune (a pass over every component that would drop nothing).
+  bool pruned_ = false;
 };
 
 }  // namespace imfphd

@@ -218,10 +218,12 @@ class MixtureReducer {
     components.swap(kept_);
   }
 
-  // Prune, merge (indexed on the given axes, or by brute force with axis0 < 0), cap.
+  // Prune, merge (indexed on the given axes, or by brute force with axis0 < 0), cap. With
+  // `already_pruned` the caller vouches that every weight is at least T (not NaN), and the pass
+  // over the mixture that would find nothing to drop is skipped.
   void reduce(std::vector<Component>& components, const ReductionParameters& params, int axis0, int axis1,
-              std::size_t threads = 1) {
-    prune(components, params.prune_threshold);
+              std::size_t threads = 1, bool already_pruned = false) {
+    if (!already_pruned) prune(components, params.prune_threshold);
     merge(components, params.merge_threshold, axis0, axis1, merged_, threads);
     components.swap(merged_);
     cap(components, params.max_components, threads);
