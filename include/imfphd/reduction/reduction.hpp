@@ -9,6 +9,7 @@
 #include <limits>
 #include <optional>
 #include <span>
+#include <thread>
 #include <vector>
 
 #include "imfphd/core/buffer_reuse.hpp"
@@ -301,19 +302,23 @@ class MixtureReducer {
     const std::size_t H = head_begin_.size() - 1;
     resize_for_overwrite(out, H);
     parallel_chunks(
-        H, chunk_plan(H, threads, kMinPerChunk), [&](std::size_t, std::size_t first, std::size_t last) {
-          for (std::size_t h = first; h < last; ++h) {
-            if (h + kPrefetchAhead < last)
-              for (std::size_t p = head_begin_[h + kPrefetchAhead]; p < head_begin_[h + kPrefetchAhead + 1];
-                   ++p)
-                prefetch(in[members_[p]]);
-            const std::size_t b = head_begin_[h], e = head_begin_[h + 1];
-            if (e - b == 1)
-              out[h] = std::move(in[members_[b]]);  // a lone head is its own merge, without round-off
-            else
-              out[h] = merge_members(in, std::span<const std::uint32_t>(members_.data() + b, e - b));
-          }
-        });
+        H, chunk_plan(H, threads, kMinPerChunk),
+        [&](std::size_t, std::size_t first, std::size_t last) { emit_head_range(in, out, first, last); });
+  }
+
+  // Heads first..last-1 of head_begin_ and members_ into out[first..last).
+  void emit_head_range(std::vector<Component>& in, std::vector<Component>& out, std::size_t first,
+                       std::size_t last) const {
+    for (std::size_t h = first; h < last; ++h) {
+      if (h + kPrefetchAhead < last)
+        for (std::size_t p = head_begin_[h + kPrefetchAhead]; p < head_begin_[h + kPrefetchAhead + 1]; ++p)
+          prefetch(in[members_[p]]);
+      const std::size_t b = head_begin_[h], e = head_begin_[h + 1];
+      if (e - b == 1)
+        out[h] = std::move(in[members_[b]]);  // a lone head is its own merge, without round-off
+      else
+        out[h] = merge_members(in, std::span<const std::uint32_t>(members_.data() + b, e - b));
+    }
   }
 
   // The same merge in three passes, so that the costly parts run in memory order and in
@@ -328,26 +333,89 @@ class MixtureReducer {
   // It does more gate tests than merge_by_heads (every component searches its box, not only the
   // heads), so it is used when there are threads to share them or the mixture is very large.
   // merge() runs pass 1 (list_admitted) itself, since it may give up; this runs passes 2 and 3.
+  //
+  // On several threads passes 2 and 3 overlap: worker 0 runs pass 2 and publishes the heads it
+  // has completed every kPublishEvery heads; the other workers, and worker 0 once done, take
+  // published heads in batches and merge them. Each component is a member of exactly one head,
+  // so members_ (J entries) and head_begin_ (at most J + 1) are sized before the job and never
+  // move while it runs.
   void merge_in_passes(std::vector<Component>& in, std::vector<Component>& out, std::size_t threads) {
     const std::size_t J = in.size();
     used_.assign(J, 0);  // by rank
-    members_.clear();
-    head_begin_.clear();
+    resize_for_overwrite(members_, J);
+    resize_for_overwrite(head_begin_, J + 1);
+    if (threads <= 1) {
+      const std::size_t H = choose_heads([](std::size_t) {});
+      head_begin_.resize(H + 1);
+      emit_heads(in, out, 1);
+      return;
+    }
+    resize_for_overwrite(out, J);  // at most J heads; cut to their number below
+    std::atomic<std::size_t> published{0}, next_head{0};
+    std::atomic<bool> chosen{false};
+    std::size_t H = 0;
+    const auto merge_published = [&] {
+      std::size_t first = next_head.load(std::memory_order_relaxed);
+      for (;;) {
+        const bool all_chosen = chosen.load(std::memory_order_acquire);
+        const std::size_t ready = published.load(std::memory_order_acquire);
+        if (first >= ready) {
+          if (all_chosen) return;
+          std::this_thread::yield();
+          first = next_head.load(std::memory_order_relaxed);
+          continue;
+        }
+        const std::size_t last = std::min(ready, first + kHeadsPerBatch);
+        if (!next_head.compare_exchange_weak(first, last, std::memory_order_relaxed)) continue;
+        emit_head_range(in, out, first, last);
+        first = next_head.load(std::memory_order_relaxed);
+      }
+    };
+    const std::size_t workers = std::min<std::size_t>(threads, 2);  // one merger keeps pace with pass 2
+    parallel_chunks(workers, {workers, workers}, [&](std::size_t c, std::size_t, std::size_t) {
+      if (c == 0) {
+        // parallel_chunks hands chunk 0 out first, so pass 2 always runs, whoever waits for it.
+        struct Finish {  // publishes the end even if a merge below throws
+          std::atomic<bool>& chosen;
+          ~Finish() { chosen.store(true, std::memory_order_release); }
+        } finish{chosen};
+        H = choose_heads([&](std::size_t heads_done) {
+          if (heads_done % kPublishEvery == 0) published.store(heads_done, std::memory_order_release);
+        });
+        published.store(H, std::memory_order_release);
+      }
+      merge_published();
+    });
+    out.resize(H);
+    head_begin_.resize(H + 1);
+  }
+
+  // Pass 2: the greedy choice of heads and members, written to head_begin_ and members_ (sized
+  // by the caller); returns the number of heads. Calls completed(h) each time heads 0..h-1 are
+  // complete, with head_begin_[0..h] written.
+  template <class Completed>
+  std::size_t choose_heads(Completed&& completed) {
+    const std::size_t J = order_.size();
+    std::size_t h = 0, n = 0;
     for (std::size_t a = 0; a < J; ++a) {
       if (used_[a]) continue;
-      head_begin_.push_back(members_.size());
-      members_.push_back(order_[a].index);
+      head_begin_[h] = n;
+      completed(h);
+      ++h;
+      members_[n++] = order_[a].index;
       const std::size_t k = slot_of_rank_[a];
       for (std::size_t p = admitted_begin_[k]; p < admitted_begin_[k + 1]; ++p) {
         const std::uint32_t r = admitted_[p];
         if (used_[r]) continue;
         used_[r] = 1;
-        members_.push_back(order_[r].index);
+        members_[n++] = order_[r].index;
       }
     }
-    head_begin_.push_back(members_.size());
-    emit_heads(in, out, threads);
+    head_begin_[h] = n;
+    return h;
   }
+  static constexpr std::size_t kPublishEvery = 256;
+  static constexpr std::size_t kHeadsPerBatch = 256;
 
   // Pass 1 of merge_in_passes: admitted_[admitted_begin_[k] .. admitted_begin_[k + 1]) are the ranks,
   // ascending, of the lighter components the gate of the component in slot k admits.
