@@ -183,12 +183,14 @@ class MixtureReducer {
   // reference. All paths give the same heads, members and moments, whatever `threads` is.
   void merge(std::vector<Component>& in, double U, int axis0, int axis1, std::vector<Component>& out,
              std::size_t threads = 1) {
-    rank_by_weight(in, in.size(), threads);
     if (in.empty() || axis0 < 0 || !(U < std::numeric_limits<double>::infinity())) {
+      rank_by_weight(in, in.size(), threads);
       out.clear();
       merge_every_pair(in, U, out);
       return;
     }
+    // The grid needs the positions only, so it is built beside the weight sort.
+    rank_by_weight(in, in.size(), threads, nullptr, [&] { build_grid(in, axis0, axis1); });
     index(in, axis0, axis1, threads);
     const bool shared = chunk_plan(in.size(), threads, kMinPerChunk).threads > 1;
     if (in.size() >= (shared ? parallel_merge_from_ : serial_passes_from_) &&
@@ -608,21 +610,25 @@ class MixtureReducer {
   // The grid over the components' positions on the two axes, and each component's rank, mean and
   // covariance copied in the grid's cell order, so that a box search, and the pass over every
   // component in merge_in_passes, read memory in order. Only emit_heads reads `in` again.
+  // build_grid first (it needs no ranks), then index.
+  void build_grid(const std::vector<Component>& in, int axis0, int axis1) {
+    const std::size_t J = in.size();
+    x_.resize(J);
+    y_.resize(axis1 >= 0 ? J : 0);
+    for (std::size_t i = 0; i < J; ++i) {
+      x_[i] = in[i].m[axis0];
+      if (axis1 >= 0) y_[i] = in[i].m[axis1];
+    }
+    grid_.build(x_.data(), axis1 >= 0 ? y_.data() : nullptr, J);
+  }
   void index(const std::vector<Component>& in, int axis0, int axis1, std::size_t threads) {
     const std::size_t J = in.size();
     nx_ = static_cast<std::size_t>(in.front().m.size());
-    x_.resize(J);
-    y_.resize(axis1 >= 0 ? J : 0);
     rank_.resize(J);
     const ChunkPlan plan = chunk_plan(J, threads, kMinPerChunk);
     parallel_chunks(J, plan, [&](std::size_t, std::size_t first, std::size_t last) {
-      for (std::size_t i = first; i < last; ++i) {
-        x_[i] = in[i].m[axis0];
-        if (axis1 >= 0) y_[i] = in[i].m[axis1];
-      }
       for (std::size_t a = first; a < last; ++a) rank_[order_[a].index] = static_cast<std::uint32_t>(a);
     });
-    grid_.build(x_.data(), axis1 >= 0 ? y_.data() : nullptr, J);
     const auto& items = grid_.items();
     slot_rank_.resize(J);
     slot_mean_.resize(J * nx_);
@@ -646,9 +652,12 @@ class MixtureReducer {
 
   // order_[0, count): the `count` heaviest components, heaviest first, ties by position (NaN
   // weights count as -inf).
-  // With `total`, also the sum of all the weights in index order (NaN if any is NaN).
-  void rank_by_weight(const std::vector<Component>& components, std::size_t count, std::size_t threads,
-                      double* total = nullptr) {
+  // With `total`, also the sum of all the weights in index order (NaN if any is NaN). `beside` is
+  // called once, on a second thread while the (serial) sort runs if there are threads to share.
+  template <class Beside = void (*)()>
+  void rank_by_weight(
+      const std::vector<Component>& components, std::size_t count, std::size_t threads,
+      double* total = nullptr, Beside&& beside = [] {}) {
     const std::size_t n = components.size();
     order_.resize(n);
     const ChunkPlan plan = chunk_plan(n, threads, kMinPerChunk);
@@ -667,7 +676,17 @@ class MixtureReducer {
       for (const WeightRank& r : order_) *total += r.w;
       if (any_nan) *total = std::numeric_limits<double>::quiet_NaN();
     }
-    sort_by_weight(order_, order_scratch_);
+    if (plan.threads > 1) {
+      parallel_chunks(2, {2, 2}, [&](std::size_t c, std::size_t, std::size_t) {
+        if (c == 0)
+          sort_by_weight(order_, order_scratch_);
+        else
+          beside();
+      });
+    } else {
+      sort_by_weight(order_, order_scratch_);
+      beside();
+    }
     if (count < n) order_.resize(count);
   }
 
