@@ -428,7 +428,9 @@ class GmPhdEngine {
       double w = std::numeric_limits<double>::quiet_NaN();  // no finite Lambda: not a term at all
       if (std::isfinite(peak)) {
         double total = 0.0;
-        for (std::size_t u = 0; u < L; ++u) total += theta[u] = std::exp(theta[u] - peak);
+        // The peak's own term is exp(0) = 1 exactly, so its exp is not called.
+        for (std::size_t u = 0; u < L; ++u)
+          total += theta[u] = theta[u] == peak ? 1.0 : std::exp(theta[u] - peak);
         w = 0.0;
         for (std::size_t u = 0; u < L; ++u) {
           theta[u] /= total;
