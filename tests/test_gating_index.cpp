@@ -2,6 +2,8 @@
 // for any thread count, in one and two measurement dimensions.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "imfphd/filters/gating.hpp"
 #include "imfphd/sim/random.hpp"
 
@@ -45,7 +47,8 @@ void expect_equal(const GatedPairs& a, const GatedPairs& b) {
   ASSERT_EQ(a.offsets, b.offsets);
   ASSERT_EQ(a.z, b.z);
   ASSERT_EQ(a.log_q.size(), b.log_q.size());
-  for (std::size_t i = 0; i < a.log_q.size(); ++i) ASSERT_EQ(a.log_q[i], b.log_q[i]);
+  for (std::size_t i = 0; i < a.log_q.size(); ++i)  // equal, or NaN on both (a NaN model's score)
+    ASSERT_TRUE(a.log_q[i] == b.log_q[i] || (std::isnan(a.log_q[i]) && std::isnan(b.log_q[i]))) << i;
 }
 
 TEST(GatingIndex, IndexedGateEqualsBruteForceInTwoDimensions) {
@@ -74,6 +77,34 @@ TEST(GatingIndex, IndexedGateEqualsBruteForceInOneAndThreeDimensions) {
     expect_equal(oracle, gate_indexed<Eigen::Dynamic, Eigen::Dynamic>(terms, 2, Z, gamma, 1));
     expect_equal(oracle, gate_indexed<Eigen::Dynamic, Eigen::Dynamic>(terms, 2, Z, gamma, 2));
   }
+}
+
+// Under kIndexMeasurementsFrom measurements no grid is built: every component box-tests every
+// measurement. The same pairs as the brute force, in one, two and three dimensions, with a
+// component whose models are all invalid and one with a NaN predicted measurement.
+TEST(GatingIndex, SmallScanBoxTestEqualsBruteForce) {
+  Rng rng(13);
+  for (int nz : {1, 2, 3}) {
+    const double gamma = chi2_inverse_cdf(0.999, nz);
+    auto terms = random_terms<Eigen::Dynamic, Eigen::Dynamic>(rng, 120, 2, 2 * nz, nz, 300.0);
+    terms[0].valid = terms[1].valid = false;  // component 0: no valid model
+    terms[2].eta[0] = std::numeric_limits<double>::quiet_NaN();
+    terms[4].S_diag[0] = std::numeric_limits<double>::quiet_NaN();  // an unbounded box
+    for (std::size_t M : {std::size_t{1}, std::size_t{13}, kIndexMeasurementsFrom - 1}) {
+      const auto Z = random_measurements<Eigen::Dynamic>(rng, M, nz, 300.0);
+      const GatedPairs oracle = gate_brute_force<Eigen::Dynamic, Eigen::Dynamic>(terms, 2, Z, gamma);
+      if (M > 1) {
+        ASSERT_GT(oracle.pair_count(), 0u);
+        ASSERT_LT(oracle.pair_count(), 120u * M / 2u);  // the boxes rule out pairs
+      }
+      expect_equal(oracle, gate_indexed<Eigen::Dynamic, Eigen::Dynamic>(terms, 2, Z, gamma, 1));
+    }
+  }
+  Rng rng2(14);
+  const auto terms = random_terms<4, 2>(rng2, 200, 2, 4, 2, 100.0);
+  const auto Z = random_measurements<2>(rng2, 14, 2, 100.0);
+  expect_equal(gate_brute_force<4, 2>(terms, 2, Z, chi2_inverse_cdf(0.999, 2)),
+               gate_indexed<4, 2>(terms, 2, Z, chi2_inverse_cdf(0.999, 2), 1));
 }
 
 TEST(GatingIndex, EmptyScanAndNoGateFallBackCorrectly) {

@@ -75,7 +75,7 @@ void gate_brute_force(const std::vector<UpdateTerms<NX, NZ>>& terms, std::size_t
   out.log_q.clear();
   const std::size_t J = L == 0 ? 0 : terms.size() / L;
   out.offsets.assign(J + 1, 0);
-  double d2[kModelsWithDistances];
+  double d2[kModelsWithDistances] = {};  // written for every valid model before it is read
   for (std::size_t j = 0; j < J; ++j) {
     const UpdateTerms<NX, NZ>* t = terms.data() + j * L;
     for (Eigen::Index i = 0; i < Z.cols(); ++i) {
@@ -116,9 +116,37 @@ void index_measurements(const MeasurementColumns<NZ>& Z, GatingWorkspace& ws) {
   ws.grid.build(ws.x.data(), Z.rows() > 1 ? ws.y.data() : nullptr, M);
 }
 
-// Components first..last-1 against the measurements in their gates' bounding boxes. The ellipse
+// The bounding box, on the first one or two measurement axes, of component j's gate: the ellipse
 // (z - eta)' S^-1 (z - eta) <= gamma lies within |z_k - eta_k| <= sqrt(gamma S_kk); the box is
 // the union over the models, widened by a relative 1e-6 so round-off in S^-1 cannot lose a pair.
+// With one axis the second interval is unbounded. No valid model: an empty box.
+struct GateBox {
+  double lo[2], hi[2];
+  bool holds(double x, double y) const {  // without branches
+    return static_cast<bool>(static_cast<unsigned>(x >= lo[0]) & static_cast<unsigned>(x <= hi[0]) &
+                             static_cast<unsigned>(y >= lo[1]) & static_cast<unsigned>(y <= hi[1]));
+  }
+};
+template <int NX, int NZ>
+GateBox gate_box(const UpdateTerms<NX, NZ>* t, std::size_t L, double threshold, bool two_d) {
+  const double inf = std::numeric_limits<double>::infinity();
+  GateBox box{{inf, two_d ? inf : -inf}, {-inf, two_d ? -inf : inf}};
+  bool any = false;
+  for (std::size_t u = 0; u < L; ++u) {
+    if (!t[u].valid) continue;
+    any = true;
+    for (int k = 0; k < (two_d ? 2 : 1); ++k) {
+      double half = std::sqrt(threshold * t[u].S_diag[k]) * (1.0 + 1e-6);
+      if (!(half >= 0.0)) half = inf;
+      box.lo[k] = std::min(box.lo[k], t[u].eta[k] - half);
+      box.hi[k] = std::max(box.hi[k], t[u].eta[k] + half);
+    }
+  }
+  if (!any) box.lo[1] = inf, box.hi[1] = -inf;
+  return box;
+}
+
+// Components first..last-1 against the measurements in their gates' bounding boxes (gate_box).
 // Candidates are scored in increasing measurement index with score_pair, so the pairs (and every
 // number computed from them) are exactly those of gate_brute_force.
 template <int NX, int NZ>
@@ -132,20 +160,10 @@ void gate_range_indexed(const std::vector<UpdateTerms<NX, NZ>>& terms, std::size
   thread_local std::vector<std::uint32_t> candidates;
   const bool two_d = Z.rows() > 1;
   for (std::size_t j = first; j < last; ++j) {
-    double lo[2] = {std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
-    double hi[2] = {-std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
-    for (std::size_t u = 0; u < L; ++u) {
-      const auto& t = terms[j * L + u];
-      if (!t.valid) continue;
-      for (int k = 0; k < (two_d ? 2 : 1); ++k) {
-        double half = std::sqrt(threshold * t.S_diag[k]) * (1.0 + 1e-6);
-        if (!(half >= 0.0)) half = std::numeric_limits<double>::infinity();
-        lo[k] = std::min(lo[k], t.eta[k] - half);
-        hi[k] = std::max(hi[k], t.eta[k] + half);
-      }
-    }
+    const GateBox box = gate_box(terms.data() + j * L, L, threshold, two_d);
     candidates.clear();
-    grid.visit(lo[0], hi[0], lo[1], hi[1], [&](std::uint32_t i) { candidates.push_back(i); });
+    grid.visit(box.lo[0], box.hi[0], two_d ? box.lo[1] : 0.0, two_d ? box.hi[1] : 0.0,
+               [&](std::uint32_t i) { candidates.push_back(i); });
     std::sort(candidates.begin(), candidates.end());
     for (std::uint32_t i : candidates) {
       const MeasurementVector<NZ> z = Z.col(static_cast<Eigen::Index>(i));
@@ -155,8 +173,44 @@ void gate_range_indexed(const std::vector<UpdateTerms<NX, NZ>>& terms, std::size
   }
 }
 
-// Below this many measurements gate_indexed tests every pair, as gate_brute_force does.
+// Below this many measurements gate_indexed builds no grid: every component box-tests every
+// measurement (gate_scanned).
 inline constexpr std::size_t kIndexMeasurementsFrom = 32;
+
+// Every component against every measurement, as gate_brute_force, but a pair is scored only if
+// the measurement lies in the component's gate box: two comparisons per axis rule out most pairs,
+// where the per-model distances cost far more. The same pairs as gate_brute_force.
+template <int NX, int NZ>
+void gate_scanned(const std::vector<UpdateTerms<NX, NZ>>& terms, std::size_t L,
+                  const MeasurementColumns<NZ>& Z, double threshold, GatedPairs& out) {
+  out.models = L;
+  out.z.clear();
+  out.log_q.clear();
+  const std::size_t J = L == 0 ? 0 : terms.size() / L;
+  out.offsets.assign(J + 1, 0);
+  const bool two_d = Z.rows() > 1;
+  double d2[kModelsWithDistances] = {};  // written for every valid model before it is read
+  for (std::size_t j = 0; j < J; ++j) {
+    const UpdateTerms<NX, NZ>* t = terms.data() + j * L;
+    const GateBox box = gate_box(t, L, threshold, two_d);
+    // The box test's outcome is hard to predict, so the measurements inside are listed without
+    // branches first.
+    constexpr Eigen::Index kBlock = 32;
+    std::uint32_t inside[kBlock];
+    for (Eigen::Index first = 0; first < Z.cols(); first += kBlock) {
+      std::size_t n = 0;
+      for (Eigen::Index i = first; i < std::min(Z.cols(), first + kBlock); ++i) {
+        inside[n] = static_cast<std::uint32_t>(i);
+        n += static_cast<std::size_t>(box.holds(Z(0, i), two_d ? Z(1, i) : 0.0));
+      }
+      for (std::size_t k = 0; k < n; ++k) {
+        const MeasurementVector<NZ> z = Z.col(inside[k]);
+        if (least_distance_squared(t, L, z, d2) <= threshold) record_pair(t, L, z, d2, inside[k], out);
+      }
+    }
+    out.offsets[j + 1] = out.z.size();
+  }
+}
 
 // Indexed gating over all components, in `threads` chunks whose pair lists are joined in order:
 // the result equals gate_brute_force's for any thread count. Without a finite gate every pair counts.
@@ -164,10 +218,11 @@ template <int NX, int NZ>
 void gate_indexed(const std::vector<UpdateTerms<NX, NZ>>& terms, std::size_t L,
                   const MeasurementColumns<NZ>& Z, double threshold, std::size_t threads, GatedPairs& out,
                   GatingWorkspace& ws) {
-  // A few measurements are tested faster one by one than looked up (the paper's scan has 13).
-  if (!std::isfinite(threshold) || Z.rows() == 0 ||
-      static_cast<std::size_t>(Z.cols()) < kIndexMeasurementsFrom)
+  if (!std::isfinite(threshold) || Z.rows() == 0)
     return gate_brute_force<NX, NZ>(terms, L, Z, threshold, out);
+  // A few measurements are tested faster one by one than looked up (the paper's scan has 13).
+  if (static_cast<std::size_t>(Z.cols()) < kIndexMeasurementsFrom)
+    return gate_scanned<NX, NZ>(terms, L, Z, threshold, out);
   const std::size_t J = L == 0 ? 0 : terms.size() / L;
   index_measurements<NZ>(Z, ws);
   const ChunkPlan plan = chunk_plan(J, threads);
