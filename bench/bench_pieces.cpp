@@ -93,6 +93,22 @@ void BM_GateBruteForce(benchmark::State& state) {
 }
 BENCHMARK(BM_GateBruteForce)->Unit(benchmark::kMicrosecond);
 
+// A scan of paper size (13 measurements, under kIndexMeasurementsFrom) against the predicted
+// mixture: gate_indexed box-tests each pair there (gate_scanned, argument 0); argument 1 is the
+// brute force, which computes every pair's per-model distances.
+void BM_GateSmallScan(benchmark::State& state) {
+  const auto& p = pieces();
+  const MeasurementColumns<2> Z = p.Z.leftCols(13);
+  const bool brute_force = state.range(0) == 1;
+  for (auto _ : state)
+    if (brute_force)
+      benchmark::DoNotOptimize(
+          gate_brute_force<4, 2>(p.terms, p.model.noise.size(), Z, p.model.gate_threshold));
+    else
+      benchmark::DoNotOptimize(gate_indexed<4, 2>(p.terms, p.model.noise.size(), Z, p.model.gate_threshold));
+}
+BENCHMARK(BM_GateSmallScan)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+
 // The argument is the thread count: 1 runs the head loop, 2 the three-pass merge (forced here:
 // at this size the reducer would keep the head loop).
 void BM_MergeBucketed(benchmark::State& state) {
@@ -125,7 +141,13 @@ void BM_SortByWeight(benchmark::State& state) {
   }
   state.counters["ranks"] = static_cast<double>(n);
 }
-BENCHMARK(BM_SortByWeight)->Arg(128)->Arg(2047)->Arg(2048)->Arg(4000)->Arg(1 << 20)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_SortByWeight)
+    ->Arg(128)
+    ->Arg(2047)
+    ->Arg(2048)
+    ->Arg(4000)
+    ->Arg(1 << 20)
+    ->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace imfphd
