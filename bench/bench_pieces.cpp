@@ -128,8 +128,8 @@ void BM_MergeBruteForce(benchmark::State& state) {
 }
 BENCHMARK(BM_MergeBruteForce)->Unit(benchmark::kMillisecond);
 
-// The weight order of the updated mixture's first `n` components (n at most its size): std::sort
-// below kRadixSortFrom, the radix sort from there.
+// The weight order of the updated mixture's first `n` components (n at most its size): the
+// high-bits radix sort and insertion pass below kRadixSortFrom, the full radix sort from there.
 void BM_SortByWeight(benchmark::State& state) {
   const auto& p = pieces();
   const auto n = std::min(static_cast<std::size_t>(state.range(0)), p.updated.size());

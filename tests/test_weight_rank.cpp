@@ -76,6 +76,14 @@ TEST(WeightRank, RadixSortEqualsStdSortOnTiesZerosInfinitiesAndSubnormals) {
     for (auto& x : w) x = std::pow(10.0, log10w(rng));
     for (std::size_t i = 0; i < n / 10; ++i) w[rng() % n] = w[rng() % n];  // some exact ties
     expect_std_sort_order(w);
+    // Weights a few ulps apart, in random order: they share their keys' high bits, so below
+    // kRadixSortFrom only the insertion pass can order them.
+    std::uniform_int_distribution<int> ulps(0, 40);
+    for (auto& x : w) {
+      x = 0.3;
+      for (int k = ulps(rng); k > 0; --k) x = std::nextafter(x, 1.0);
+    }
+    expect_std_sort_order(w);
   }
 }
 

@@ -6,6 +6,7 @@
 //    of them (section 4); with one noise model this is the classic GM-PHD update (section 2);
 //  - kImf: one GM-PHD update per model, normalised per model, fused per (component,
 //    measurement) with model probabilities computed in the log domain (section 3).
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <iterator>
@@ -28,20 +29,27 @@ class LogSumAccumulator {
  public:
   explicit LogSumAccumulator(double log_first = -std::numeric_limits<double>::infinity())
       : peak_(log_first), sum_(std::isfinite(log_first) ? 1.0 : 0.0) {}
+  // Either the term is below the peak (sum += exp(term - peak)) or it is the new peak (sum =
+  // sum exp(peak - term) + 1); both exponents are -|term - peak|. Which case holds is a coin toss
+  // for the terms of a scan, so the case is chosen by masks, not by a branch.
   void add(double log_term) {
     if (!(log_term > -std::numeric_limits<double>::infinity())) return;
-    if (log_term <= peak_) {
-      sum_ += std::exp(log_term - peak_);
-    } else {
-      sum_ = sum_ * std::exp(peak_ - log_term) + 1.0;
-      peak_ = log_term;
-    }
+    const bool below = log_term <= peak_;
+    const double e = std::exp(-std::abs(log_term - peak_));
+    sum_ = choose(below, sum_ + e, sum_ * e + 1.0);
+    peak_ = choose(below, peak_, log_term);
   }
   double value() const {
     return sum_ > 0.0 ? peak_ + std::log(sum_) : -std::numeric_limits<double>::infinity();
   }
 
  private:
+  static double choose(bool first, double a, double b) {
+    const std::uint64_t mask = std::uint64_t{0} - static_cast<std::uint64_t>(first);
+    return std::bit_cast<double>((std::bit_cast<std::uint64_t>(a) & mask) |
+                                 (std::bit_cast<std::uint64_t>(b) & ~mask));
+  }
+
   double peak_;
   double sum_;
 };
@@ -52,7 +60,10 @@ class GmPhdEngine {
   using Component = GmComponent<NX>;
   using Model = GmModel<NX, NZ>;
 
-  GmPhdEngine(Model model, GmUpdateRule rule) : model_(std::move(model)), rule_(rule) {
+  GmPhdEngine(Model model, GmUpdateRule rule)
+      : model_(std::move(model)),
+        rule_(rule),
+        log_T_bound_(std::log(model_.reduction.prune_threshold) - 1e-9) {
     for (const auto& n : model_.noise) log_delta_.push_back(std::log(n.delta));
   }
 
@@ -322,6 +333,11 @@ class GmPhdEngine {
                     });
   }
 
+  // At least n elements: the scratch is sized per component, and only ever needs to grow.
+  static void grow_to(std::vector<double>& v, std::size_t n) {
+    if (v.size() < n) v.resize(n);
+  }
+
   // Per-chunk buffers of the emit step.
   struct EmitScratch {
     std::vector<double> weight;              // per output term: its weight
@@ -379,10 +395,10 @@ class GmPhdEngine {
     // A weight whose log lies below log T by far more than exp's round-off is surely below T:
     // it is recorded as 0 without calling exp, and emit skips it as it would the exact value.
     // With T = 0 the bound is -inf and nothing is skipped.
-    const double log_T_bound = std::log(T) - 1e-9;
+    const double log_T_bound = log_T_bound_;
     bool kept = false;
     if (rule_ == GmUpdateRule::kMixture) {
-      s.weight.resize((p1 - p0) * L);
+      grow_to(s.weight, (p1 - p0) * L);
       for (std::size_t p = p0; p < p1; ++p) {
         const double log_den = log_denominator_[pairs_.z[p]];
         const double* log_q = pairs_.log_q_of(p);
@@ -399,8 +415,8 @@ class GmPhdEngine {
     }
     const Component& c = components_[j];
     for (std::size_t u = 0; u < L; ++u) s.log_prior[u] = log_prior_model(c, u);
-    s.weight.resize(p1 - p0);
-    s.theta.resize((p1 - p0) * L);
+    grow_to(s.weight, p1 - p0);
+    grow_to(s.theta, (p1 - p0) * L);
     for (std::size_t p = p0; p < p1; ++p) {
       const std::size_t zi = pairs_.z[p];
       const double* log_q = pairs_.log_q_of(p);
@@ -526,6 +542,9 @@ class GmPhdEngine {
 
   Model model_;
   GmUpdateRule rule_;
+  // A weight whose log lies below log T by far more than exp's round-off is surely below T (see
+  // any_kept); with T = 0 the bound is -inf.
+  double log_T_bound_;
   std::vector<double> log_delta_;
   std::vector<Component> components_;
   Label next_label_ = 1;

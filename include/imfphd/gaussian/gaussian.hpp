@@ -13,6 +13,14 @@ double log_gaussian_pdf(const Vector& x, const Vector& mean, const Matrix& cov);
 // True when M is square, finite, symmetric to a relative tolerance, and has a Cholesky factor.
 bool is_symmetric_positive_definite(const Matrix& M, double relative_tolerance = 1e-9);
 
+// True if every coefficient of M is finite. x * 0 is 0 for a finite x and NaN for an infinite or
+// NaN one, so the products sum to 0 exactly when all are finite: one vectorised pass, where
+// Eigen's allFinite branches on every coefficient.
+template <class Derived>
+bool all_finite(const Eigen::MatrixBase<Derived>& M) {
+  return (M.array() * 0.0).sum() == 0.0;
+}
+
 // Forces exact symmetry, (M + M') / 2; keeps round-off from accumulating over many scans. The
 // diagonal is left as it is (it is its own mean), so a variance near the largest double does not
 // overflow in the sum.

@@ -81,7 +81,7 @@ void kalman_innovation_terms(UpdateTerms<NX, NZ>& t, const StateVector<NX>& m, c
     if (!(S(0, 0) > 0.0) || !(det > 0.0) || !std::isfinite(det)) return;
     t.log_norm = -0.5 * (2.0 * kLogTwoPi + std::log(det));
     t.S_inv << S(1, 1) / det, -S(0, 1) / det, -S(0, 1) / det, S(0, 0) / det;
-    t.valid = t.S_inv.allFinite() && std::isfinite(t.log_norm);
+    t.valid = all_finite(t.S_inv) && std::isfinite(t.log_norm);
     return;
   }
   const Eigen::LLT<MeasurementCovariance<NZ>> llt(S);
@@ -96,7 +96,7 @@ void kalman_innovation_terms(UpdateTerms<NX, NZ>& t, const StateVector<NX>& m, c
     t.S_inv = llt.solve(MeasurementCovariance<NZ>::Identity(S.rows(), S.cols()));
   }
   symmetrize(t.S_inv);
-  t.valid = t.S_inv.allFinite() && std::isfinite(t.log_norm);
+  t.valid = all_finite(t.S_inv) && std::isfinite(t.log_norm);
 }
 
 template <int NX, int NZ>
@@ -125,7 +125,7 @@ void kalman_gain_terms(UpdateTerms<NX, NZ>& t, const StateCovariance<NX>& P,
   t.P_post.noalias() = I_KH_P * I_KH.transpose();
   t.P_post.noalias() += KR * t.K.transpose();
   symmetrize(t.P_post);
-  t.valid = t.K.allFinite() && t.P_post.allFinite();
+  t.valid = all_finite(t.K) && all_finite(t.P_post);
 }
 
 template <int NX, int NZ>

@@ -87,68 +87,75 @@ GmComponent<NX> merge_members(const std::vector<GmComponent<NX>>& components,
   return merge_members<NX, Index>(components, std::span<const Index>(members));
 }
 
-// Squared Mahalanobis distance test (m_i - m_j)' P_j^-1 (m_i - m_j) <= U. The Cholesky factor
-// P_j = L L' is formed once per head and each test solves L y = m_i - m_j by forward
-// substitution, d' P^-1 d being |y|^2: no inverse is formed, which was most of a gate's cost, and
-// the factorisation checks that P_j is positive definite. A head whose covariance is not (or
-// whose factor is not finite) admits nothing but itself.
+// Squared Mahalanobis distance test (m_i - m_j)' P_j^-1 (m_i - m_j) <= U. The factorisation
+// P_j = L D L' (L unit lower triangular, D diagonal) is formed once per head, and each test solves
+// L y = m_i - m_j by forward substitution, d' P^-1 d being sum y_k^2 / D_k: no inverse is formed,
+// which was most of a gate's cost, and the factorisation checks that P_j is positive definite
+// (every D_k > 0). A head whose covariance is not (or whose factor is not finite) admits nothing
+// but itself.
 template <int NX>
 class MergeGate {
  public:
   MergeGate(const GmComponent<NX>& head, double U) : MergeGate(head.m, head.P, U) {}
   template <class Mean, class Covariance>
   MergeGate(const Mean& m, const Covariance& P, double U)
-      : m_(m), L_(m.size(), m.size()), inverse_diagonal_(m.size()), y_(m.size()), U_(U) {
+      : m_(m), L_(m.size(), m.size()), pivot_(m.size()), inverse_pivot_(m.size()), y_(m.size()), U_(U) {
     ok_ = factor(P);
   }
   bool admits(const GmComponent<NX>& c) const { return admits_mean(c.m); }
   template <class Mean>
   bool admits_mean(const Mean& m) const {
     if (!ok_) return false;
-    const Eigen::Index n = m_.size();
+    const Eigen::Index n = size();
     double d2 = 0.0;
     for (Eigen::Index i = 0; i < n; ++i) {
       double v = m[i] - m_[i];
       for (Eigen::Index k = 0; k < i; ++k) v -= L_(i, k) * y_[k];
-      y_[i] = v * inverse_diagonal_[i];
-      d2 += y_[i] * y_[i];
+      y_[i] = v;
+      d2 += v * v * inverse_pivot_[i];
     }
     return d2 <= U_;
   }
 
  private:
-  // The lower Cholesky factor of P's lower triangle, column by column (the textbook
-  // Cholesky-Banachiewicz order). Written out because a gate is formed for nearly every component
-  // of a large merge, and Eigen's LLT, built for any size, took about three times as long on the
-  // fixed 4 x 4. False if P is not positive definite (a pivot <= 0 or NaN) or the factor is not
-  // finite.
+  // A compile-time size for the fixed-size types, so the loops unroll.
+  Eigen::Index size() const { return NX == Eigen::Dynamic ? m_.size() : NX; }
+
+  // L and 1 / D from P's lower triangle, column by column. Written out because a gate is formed
+  // for nearly every component of a large merge, and Eigen's factorisations, built for any size,
+  // took about three times as long on the fixed 4 x 4. L D L' rather than Cholesky's L L': the
+  // pivots need no square root, and a column waits on one division, not on a root and a division.
+  // False if P is not positive definite (a pivot <= 0 or NaN) or the factor is not finite.
   template <class Covariance>
   bool factor(const Covariance& P) {
-    const Eigen::Index n = m_.size();
+    const Eigen::Index n = size();
+    bool finite = true;
     for (Eigen::Index j = 0; j < n; ++j) {
+      // y_ holds row j of L D, the factor column j needs.
+      for (Eigen::Index k = 0; k < j; ++k) y_[k] = L_(j, k) * pivot_[k];
       double pivot = P(j, j);
-      for (Eigen::Index k = 0; k < j; ++k) pivot -= L_(j, k) * L_(j, k);
+      for (Eigen::Index k = 0; k < j; ++k) pivot -= L_(j, k) * y_[k];
       if (!(pivot > 0.0)) return false;
-      const double l = std::sqrt(pivot);  // 1 / l cannot overflow: l >= sqrt(the least subnormal)
-      if (!std::isfinite(l)) return false;
-      const double inverse = 1.0 / l;
-      L_(j, j) = l;
-      inverse_diagonal_[j] = inverse;
+      // 0 for a pivot of +inf, +inf for one below about 1e-308: either fails the check.
+      const double inverse = 1.0 / pivot;
+      pivot_[j] = pivot;
+      inverse_pivot_[j] = inverse;
+      finite &= inverse > 0.0 && inverse < std::numeric_limits<double>::infinity();
       for (Eigen::Index i = j + 1; i < n; ++i) {
         double v = P(i, j);
-        for (Eigen::Index k = 0; k < j; ++k) v -= L_(i, k) * L_(j, k);
+        for (Eigen::Index k = 0; k < j; ++k) v -= L_(i, k) * y_[k];
         v *= inverse;
-        if (!std::isfinite(v)) return false;
+        finite &= std::isfinite(v);
         L_(i, j) = v;
       }
     }
-    return true;
+    return finite;
   }
 
   StateVector<NX> m_;
-  StateCovariance<NX> L_;  // lower triangle only
-  StateVector<NX> inverse_diagonal_;
-  mutable StateVector<NX> y_;  // the solve's scratch, so a dynamic-size test does not allocate
+  StateCovariance<NX> L_;                  // strictly lower triangle only; the diagonal is 1
+  StateVector<NX> pivot_, inverse_pivot_;  // D_k and 1 / D_k
+  mutable StateVector<NX> y_;              // the solve's scratch, so a dynamic-size test does not allocate
   double U_;
   bool ok_ = false;
 };
@@ -263,7 +270,8 @@ class MixtureReducer {
                       std::vector<Component>& out) {
     const std::size_t J = in.size();
     const auto& items = grid_.items();
-    used_.assign(J, 0);  // by slot, so a box's flags lie together
+    used_.assign(J + kStep, 0);                // by slot, so a box's flags lie together; padded for visit_box
+    resize_for_overwrite(admitted_slots_, J);  // a head admits at most every other component
     members_.clear();
     head_begin_.clear();
     for (auto& staged : staged_) staged.valid = false;
@@ -277,21 +285,23 @@ class MixtureReducer {
       used_[k] = 1;
       const std::uint32_t j = order_[a].index;
       gate.reset();  // formed only when the box holds an unmerged component besides the head
-      admitted_slots_.clear();
+      std::size_t admitted = 0;
       const auto unmerged = [this](std::size_t k2) { return used_[k2] == 0; };
       visit_box(k, U, axis0, axis1, unmerged, [&](std::size_t k2) {
         if (!gate) gate.emplace(slot_mean(k), slot_cov(k), U);
-        if (!gate->admits_mean(slot_mean(k2))) return;
-        used_[k2] = 1;
-        admitted_slots_.push_back(std::uint64_t{slot_rank_[k2]} << 32 | k2);
+        // Whether the gate admits is a coin toss, so it is recorded without a branch.
+        const bool admit = gate->admits_mean(slot_mean(k2));
+        used_[k2] |= static_cast<unsigned char>(admit);
+        admitted_slots_[admitted] = std::uint64_t{slot_rank_[k2]} << 32 | k2;
+        admitted += admit;
       });
       // Sorted by rank, the high half; the slot, the low half, gives the index from the grid's
       // items, which lie near the box (order_ by rank would be a far read per member).
-      std::sort(admitted_slots_.begin(), admitted_slots_.end());
+      const auto first_admitted = admitted_slots_.begin();
+      std::sort(first_admitted, first_admitted + static_cast<std::ptrdiff_t>(admitted));
       head_begin_.push_back(members_.size());
       members_.push_back(j);
-      for (const std::uint64_t rank_slot : admitted_slots_)
-        members_.push_back(items[rank_slot & 0xffffffffu]);
+      for (std::size_t i = 0; i < admitted; ++i) members_.push_back(items[admitted_slots_[i] & 0xffffffffu]);
     }
     head_begin_.push_back(members_.size());
     emit_heads(in, out, 1);
@@ -311,8 +321,9 @@ class MixtureReducer {
   // Heads first..last-1 of head_begin_ and members_ into out[first..last).
   void emit_head_range(std::vector<Component>& in, std::vector<Component>& out, std::size_t first,
                        std::size_t last) const {
+    const bool fetch_ahead = in.size() >= kFetchAheadFrom;  // a small mixture is in the cache
     for (std::size_t h = first; h < last; ++h) {
-      if (h + kPrefetchAhead < last)
+      if (fetch_ahead && h + kPrefetchAhead < last)
         for (std::size_t p = head_begin_[h + kPrefetchAhead]; p < head_begin_[h + kPrefetchAhead + 1]; ++p)
           prefetch(in[members_[p]]);
       const std::size_t b = head_begin_[h], e = head_begin_[h + 1];
@@ -495,10 +506,14 @@ class MixtureReducer {
 
   // Calls f(slot) for every component whose axis coordinates lie in the box of the head in slot
   // k and for which keep(slot) holds, in slot order, and returns the number of slots looked at.
-  // The box test is implied by the gate's and cheaper. Its outcome is unpredictable, so a row is
-  // filtered without branches into a short list first: a mispredicted branch per slot cost more
-  // than the rest of the search. The coordinates are read from their own arrays, two doubles per
-  // slot, where the slots' means would bring in four.
+  // The box test is implied by the gate's and cheaper. Its outcome is unpredictable, so the rows
+  // are filtered without branches into one short list first, and f runs over the list: a
+  // mispredicted branch per slot cost more than the rest of the search. A row is read kStep slots
+  // at a time, those past its end masked off (the slot arrays are padded by kStep), so that a
+  // short row, the common case, is one pass of a loop whose exit is predicted; an empty row too. The
+  // coordinates are read from their own arrays, two doubles per slot, where the slots' means would bring in
+  // four.
+  static constexpr std::size_t kStep = 4;
   template <class Keep, class F>
   std::size_t visit_box(std::size_t k, double U, int axis0, int axis1, Keep&& keep, F&& f) const {
     const Box b = box_of(k, U, axis0, axis1);
@@ -507,23 +522,29 @@ class MixtureReducer {
     const double* xs = slot_x_.data();
     const double* ys = slot_y_.data();
     constexpr std::size_t kBlock = 64;
-    std::uint32_t kept[kBlock];
-    std::size_t looked_at = 0;
+    std::uint32_t kept[kBlock + kStep];
+    std::size_t n = 0, looked_at = 0;
     grid_.for_each_row(b.cells, [&](std::size_t begin, std::size_t end) {
       looked_at += end - begin;
-      for (std::size_t first = begin; first < end; first += kBlock) {
-        const std::size_t last = std::min(end, first + kBlock);
-        std::size_t n = 0;
-        for (std::size_t k2 = first; k2 < last; ++k2) {
+      // At least one step, even for an empty row: rows of 0 to kStep slots then take the same path.
+      std::size_t first = begin;
+      do {
+        for (std::size_t k2 = first; k2 < first + kStep; ++k2) {
           // A NaN coordinate fails its test.
-          const auto in_box = static_cast<unsigned>(std::abs(xs[k2] - b.c0) <= b.h0) &
+          const auto in_box = static_cast<unsigned>(k2 < end) &
+                              static_cast<unsigned>(std::abs(xs[k2] - b.c0) <= b.h0) &
                               static_cast<unsigned>(std::abs(ys[k2] - b.c1) <= h1);
           kept[n] = static_cast<std::uint32_t>(k2);
           n += in_box & static_cast<unsigned>(keep(k2));
         }
-        for (std::size_t i = 0; i < n; ++i) f(kept[i]);
-      }
+        if (n > kBlock) {  // rare: a crowded box
+          for (std::size_t i = 0; i < n; ++i) f(kept[i]);
+          n = 0;
+        }
+        first += kStep;
+      } while (first < end);
     });
+    for (std::size_t i = 0; i < n; ++i) f(kept[i]);
     return looked_at;
   }
 
@@ -630,10 +651,10 @@ class MixtureReducer {
       for (std::size_t a = first; a < last; ++a) rank_[order_[a].index] = static_cast<std::uint32_t>(a);
     });
     const auto& items = grid_.items();
-    slot_rank_.resize(J);
+    slot_rank_.resize(J + kStep);  // padded for visit_box
     slot_mean_.resize(J * nx_);
-    slot_x_.resize(J);
-    slot_y_.resize(J);
+    slot_x_.resize(J + kStep);
+    slot_y_.resize(J + kStep);
     slot_of_rank_.resize(J);
     slot_cov_.resize(J * nx_ * nx_);
     parallel_chunks(J, plan, [&](std::size_t, std::size_t first, std::size_t last) {
