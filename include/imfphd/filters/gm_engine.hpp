@@ -408,7 +408,7 @@ class GmPhdEngine {
                            : log_weight < log_T_bound ? 0.0
                                                       : std::exp(log_weight);
           s.weight[(p - p0) * L + u] = w;
-          kept = kept || w >= T;
+          kept |= w >= T;  // no branch: whether a term is kept is a coin toss
         }
       }
       return kept;
@@ -454,7 +454,7 @@ class GmPhdEngine {
         }
       }
       s.weight[p - p0] = w;
-      kept = kept || w >= T;
+      kept |= w >= T;  // no branch: whether a term is kept is a coin toss
     }
     return kept;
   }
