@@ -20,6 +20,7 @@ struct BenchOptions {
   std::vector<std::string> filters = {"imf-gmphd"};
   std::size_t threads = 1;
   std::uint64_t seed = 1;
+  double min_time = TiledBenchOptions{}.min_seconds;
   std::string out;
   bool figure = true;
 };
@@ -55,9 +56,10 @@ void write_figure(const std::filesystem::path& dir, const std::vector<TiledBench
   std::filesystem::create_directories(dir);
   std::ostringstream data;
   data << "# filter index, targets, ms per scan (median), ms per scan (p90)\n";
-  std::string plot = "set title \"Time per scan on the tiled paper world\"\n"
-                     "set xlabel \"targets\"\nset ylabel \"ms per scan (median)\"\n"
-                     "set logscale xy\nset format x \"10^{%L}\"\nplot ";
+  std::string plot =
+      "set title \"Time per scan on the tiled paper world\"\n"
+      "set xlabel \"targets\"\nset ylabel \"ms per scan (median)\"\n"
+      "set logscale xy\nset format x \"10^{%L}\"\nplot ";
   for (std::size_t f = 0; f < filters.size(); ++f) {
     for (const auto& r : rows)
       if (r.filter == filters[f])
@@ -68,9 +70,11 @@ void write_figure(const std::filesystem::path& dir, const std::vector<TiledBench
             " using 2:3 with linespoints lw 2 pt 7 title \"" + filters[f] + "\"";
   }
   write_file_atomically(dir / "bench.dat", data.str());
-  write_file_atomically(dir / "bench.gp", gnuplot_script("bench", "time per scan against targets", plot + "\n"));
+  write_file_atomically(dir / "bench.gp",
+                        gnuplot_script("bench", "time per scan against targets", plot + "\n"));
   const FigureOutcome outcome = render_figures(dir, {"bench"});
-  std::cerr << (outcome.drawn ? "figure: " + (dir / "bench.png").string() : "figure not drawn: " + outcome.note)
+  std::cerr << (outcome.drawn ? "figure: " + (dir / "bench.png").string()
+                              : "figure not drawn: " + outcome.note)
             << '\n';
 }
 }  // namespace
@@ -85,9 +89,18 @@ void add_bench_command(CLI::App& app) {
   cmd->add_option("--scans", opts->scans, "Timed scans per tile count (after a warm-up)")
       ->capture_default_str()
       ->check(CLI::Range(1, 55));
-  cmd->add_option("--filters", opts->filters, "Filters (comma separated)")->delimiter(',')->capture_default_str();
-  cmd->add_option("--threads", opts->threads, "Threads per filter")->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--filters", opts->filters, "Filters (comma separated)")
+      ->delimiter(',')
+      ->capture_default_str();
+  cmd->add_option("--threads", opts->threads, "Threads per filter")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   cmd->add_option("--seed", opts->seed, "Simulation seed")->capture_default_str();
+  cmd->add_option("--min-time", opts->min_time,
+                  "Rerun a tile count (new filter, same measurements) until its runs take this many seconds; "
+                  "the median and p90 are over all their timed scans")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--out", opts->out, "Write the rows as JSON to this file (and the figure next to it)");
   cmd->add_flag("!--no-figure", opts->figure, "Do not draw the time-per-scan figure");
   cmd->callback([opts] {
@@ -96,6 +109,7 @@ void add_bench_command(CLI::App& app) {
     options.scans = opts->scans;
     options.threads = opts->threads;
     options.seed = opts->seed;
+    options.min_seconds = opts->min_time;
     options.filters.clear();
     for (const auto& name : opts->filters) options.filters.push_back(parse_filter_kind(name));
     const std::vector<TiledBenchRow> rows = run_tiled_benchmark(options);

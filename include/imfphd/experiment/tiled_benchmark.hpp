@@ -20,7 +20,15 @@ struct TiledBenchOptions {
   std::vector<FilterKind> filters = {FilterKind::kImfGmPhd};
   std::size_t threads = 1;  // ExecutionParameters::threads of every filter
   std::uint64_t seed = 1;   // simulation master seed (run 0)
+  // A (tiles, filter) whose run takes less than this is run again, each time with a new filter over
+  // the same measurements, until its runs add up to this long (at most kMaxBenchRuns runs); the
+  // median and 90th percentile are over the timed scans of all of them. A small world's 30 timed
+  // scans last about a millisecond and a half, so one run's median was whatever this machine did
+  // in that moment: 43 to 58 us for the same paper scan from one run to the next.
+  double min_seconds = 0.25;
 };
+
+inline constexpr int kMaxBenchRuns = 1000;
 
 // One row per (tiles, filter), with the keys of the JSON `imfphd bench` writes.
 struct TiledBenchRow {
@@ -32,10 +40,12 @@ struct TiledBenchRow {
   std::size_t threads = 1;
   double ms_per_scan_median = 0.0;
   double ms_per_scan_p90 = 0.0;
+  std::size_t timed_scans = 0;  // over all runs (not written to the JSON)
 };
 
 // The filters assume the true (oracle) noise mixture. Throws InvalidArgument on bad options
-// (tiles < 1, scans < 1, warmup < 0, or more scans than the scenario has).
+// (tiles < 1, scans < 1, warmup < 0, min_seconds < 0 or not finite, or more scans than the
+// scenario has).
 std::vector<TiledBenchRow> run_tiled_benchmark(const TiledBenchOptions& options);
 
 }  // namespace imfphd
