@@ -1,16 +1,19 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
+#include <vector>
 
 #include "imfphd/filters/gm_engine.hpp"
 #include "imfphd/filters/phd_filter.hpp"
+#include "imfphd/gaussian/gaussian.hpp"
 #include "imfphd/sim/simulate.hpp"
 
 namespace imfphd {
 namespace {
 
-void expect_same_components(const std::vector<IntensityComponent>& a, const std::vector<IntensityComponent>& b,
-                            double rel, int k) {
+void expect_same_components(const std::vector<IntensityComponent>& a,
+                            const std::vector<IntensityComponent>& b, double rel, int k) {
   ASSERT_EQ(a.size(), b.size()) << "scan " << k;
   for (std::size_t i = 0; i < a.size(); ++i) {
     EXPECT_NEAR(a[i].w, b[i].w, rel * std::max(1.0, std::abs(b[i].w))) << "scan " << k << " component " << i;
@@ -120,6 +123,96 @@ TEST(ImfGmPhd, TinyCovariancesAndFarOutliersGiveFiniteWeightsAndProbabilities) {
         for (const auto& mu : c.models) EXPECT_TRUE(std::isfinite(mu.theta));
       }
       f->reduce();
+    }
+  }
+}
+
+// The engine's IMF update, built in the log domain, with terms skipped below T and the peak's
+// exp left out, against section 3 steps 3-5 written out directly for three noise models: each
+// (component, measurement) term's weight sum_u theta^u w^u and mean sum_u theta^u m^u.
+TEST(ImfGmPhd, UpdateOfThreeModelsEqualsTheSectionThreeFormulas) {
+  GmModel<4, 2> model = GmModel<4, 2>::from(paper_scenario().model);
+  model.noise.clear();
+  const double delta[3] = {0.5, 0.3, 0.2};
+  const double mu[3][2] = {{0.0, 0.0}, {1.5, -0.5}, {-3.0, 2.0}};
+  const double variance[3] = {1.0, 4.0, 25.0};
+  for (int u = 0; u < 3; ++u) {
+    NoiseTerm<4, 2> n;
+    n.delta = delta[u];
+    n.mu << mu[u][0], mu[u][1];
+    n.R = variance[u] * MeasurementCovariance<2>::Identity();
+    n.R(0, 1) = n.R(1, 0) = 0.3 * variance[u];
+    model.noise.push_back(n);
+  }
+  model.transition = Matrix(3, 3);
+  for (int l = 0; l < 3; ++l)
+    for (int u = 0; u < 3; ++u) model.transition(l, u) = delta[u];
+  model.kappa = 1e-4;
+  model.reduction.prune_threshold = 0.0;  // every term is kept, so the order is known
+  model.gate_threshold = std::numeric_limits<double>::infinity();
+  model.brute_force = true;
+  GmPhdEngine<4, 2> engine(model, GmUpdateRule::kImf);
+
+  std::vector<GmComponent<4>> prior(3);
+  const double w[3] = {0.9, 0.05, 2e-3};
+  const double x[3][4] = {{20.0, 1.0, 30.0, -1.0}, {24.0, 0.0, 28.0, 0.5}, {60.0, -2.0, 10.0, 0.0}};
+  for (int j = 0; j < 3; ++j) {
+    prior[static_cast<std::size_t>(j)].w = w[j];
+    prior[static_cast<std::size_t>(j)].m << x[j][0], x[j][1], x[j][2], x[j][3];
+    StateCovariance<4> P = StateCovariance<4>::Identity() * (4.0 + 3.0 * j);
+    P(0, 1) = P(1, 0) = P(2, 3) = P(3, 2) = 0.5;
+    prior[static_cast<std::size_t>(j)].P = P;
+    prior[static_cast<std::size_t>(j)].label = static_cast<Label>(j + 1);
+  }
+  engine.components() = prior;
+  MeasurementColumns<2> Z(2, 4);
+  Z << 21.0, 25.0, 58.0, 100.0, 29.0, 27.5, 11.0, 150.0;
+  engine.update(Z);
+
+  // q[j][i][u] = N(z_i; H m_j + mu_u, H P_j H' + R_u), from the library's own Gaussian density.
+  const Matrix H = model.H;
+  double q[3][4][3];
+  double den[4][3];
+  for (int i = 0; i < 4; ++i)
+    for (int u = 0; u < 3; ++u) den[i][u] = model.kappa;
+  for (int j = 0; j < 3; ++j)
+    for (int i = 0; i < 4; ++i)
+      for (int u = 0; u < 3; ++u) {
+        const auto& c = prior[static_cast<std::size_t>(j)];
+        const auto& n = model.noise[static_cast<std::size_t>(u)];
+        const Vector eta = H * Vector(c.m) + Vector(n.mu);
+        const Matrix S = H * Matrix(c.P) * H.transpose() + Matrix(n.R);
+        q[j][i][u] = std::exp(log_gaussian_pdf(Vector(Z.col(i)), eta, S));
+        den[i][u] += model.p_D * w[j] * q[j][i][u];
+      }
+
+  const auto& out = engine.components();
+  ASSERT_EQ(out.size(), 3u * (1 + 4));
+  std::size_t k = 0;
+  for (int j = 0; j < 3; ++j) {
+    const auto& c = prior[static_cast<std::size_t>(j)];
+    EXPECT_NEAR(out[k].w, (1.0 - model.p_D) * w[j], 1e-15) << "missed detection of " << j;
+    EXPECT_LT((out[k].m - c.m).norm(), 1e-12);
+    ++k;
+    for (int i = 0; i < 4; ++i, ++k) {
+      double lambda_total = 0.0;
+      for (int u = 0; u < 3; ++u) lambda_total += delta[u] * q[j][i][u];
+      double expected_w = 0.0;
+      StateVector<4> expected_m = StateVector<4>::Zero();
+      for (int u = 0; u < 3; ++u) {
+        const auto& n = model.noise[static_cast<std::size_t>(u)];
+        const double theta = delta[u] * q[j][i][u] / lambda_total;
+        expected_w += theta * model.p_D * w[j] * q[j][i][u] / den[i][u];
+        const Matrix S = H * Matrix(c.P) * H.transpose() + Matrix(n.R);
+        const Matrix K = Matrix(c.P) * H.transpose() * S.inverse();
+        const Vector eta = H * Vector(c.m) + Vector(n.mu);
+        expected_m += theta * StateVector<4>(Vector(c.m) + K * (Vector(Z.col(i)) - eta));
+      }
+      EXPECT_NEAR(out[k].w, expected_w, 1e-9 * expected_w + 1e-300)
+          << "component " << j << " measurement " << i;
+      EXPECT_LT((out[k].m - expected_m).norm(), 1e-9 * std::max(1.0, expected_m.norm()))
+          << "component " << j << " measurement " << i;
+      EXPECT_EQ(out[k].label, c.label);
     }
   }
 }
