@@ -65,6 +65,10 @@ void run_both(GmModel<4, 2> model, GmUpdateRule rule, int scans = 100) {
     for (std::size_t i = 0; i < a.size(); ++i) {
       EXPECT_TRUE(a[i].x == b[i].x);
       EXPECT_EQ(a[i].label, b[i].label);
+      // Heaviest first, though the mixture is kept in spatial order.
+      if (i > 0) {
+        EXPECT_GE(a[i - 1].w, a[i].w) << "scan " << k;
+      }
     }
   }
   EXPECT_GT(merged_somewhere, 0u);  // the reduction had work to do

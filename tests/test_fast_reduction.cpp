@@ -2,6 +2,9 @@
 // order, same members, same moments (per-model moments too).
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <map>
+
 #include "imfphd/reduction/reduction.hpp"
 #include "imfphd/sim/random.hpp"
 
@@ -140,10 +143,52 @@ TEST(FastReduction, ReduceBucketedEqualsReduceBruteForce) {
   auto b = a;
   ReductionParameters params;
   params.max_components = 50;
-  reduce_brute_force(a, params);
+  reduce_brute_force(a, params, 0, 2);
   reduce_bucketed(b, params, 0, 2);
   expect_same(a, b);
   EXPECT_EQ(a.size(), 50u);
+}
+
+// reduce() on axes keeps its result in spatial order: by the slot, in a grid over the pruned
+// mixture, of each component's head (the input component whose label it keeps). The components
+// are those of merge then cap, and the brute-force search gives the same order.
+TEST(FastReduction, ReduceLeavesTheMixtureInTheOrderOfItsHeadsInTheGrid) {
+  Rng rng(21);
+  const auto input = clustered(rng, 40, 20, false);
+  for (std::size_t J_max : {std::size_t{10000}, std::size_t{300}}) {
+    auto pruned = input;
+    for (std::size_t i = 0; i < pruned.size(); i += 6) pruned[i].w = 1e-7;
+    auto reduced = pruned;
+    ReductionParameters params;
+    params.max_components = J_max;
+    MixtureReducer<4>().reduce(reduced, params, 0, 2);
+    auto oracle = pruned;
+    reduce_brute_force(oracle, params, 0, 2);
+    expect_same(oracle, reduced);
+
+    prune(pruned, params.prune_threshold);
+    std::vector<double> x, y;
+    for (const auto& c : pruned) x.push_back(c.m[0]), y.push_back(c.m[2]);
+    GridIndex grid;
+    grid.build(x.data(), y.data(), pruned.size());
+    std::map<Label, std::size_t> slot_of_label;
+    for (std::size_t k = 0; k < grid.items().size(); ++k) slot_of_label[pruned[grid.items()[k]].label] = k;
+    for (std::size_t j = 1; j < reduced.size(); ++j)
+      ASSERT_LT(slot_of_label.at(reduced[j - 1].label), slot_of_label.at(reduced[j].label)) << j;
+
+    auto by_weight = merge_bucketed(pruned, params.merge_threshold, 0, 2);
+    cap(by_weight, J_max);
+    ASSERT_EQ(by_weight.size(), std::min(J_max, by_weight.size()));
+    const auto by_label = [](auto v) {
+      std::sort(v.begin(), v.end(), [](const auto& a, const auto& b) { return a.label < b.label; });
+      return v;
+    };
+    expect_same(by_label(by_weight), by_label(reduced));
+  }
+  // Without axes, weight order.
+  auto unordered = input;
+  reduce_brute_force(unordered, ReductionParameters{});
+  for (std::size_t j = 1; j < unordered.size(); ++j) ASSERT_GE(unordered[j - 1].w, unordered[j].w);
 }
 
 // Large enough for the parallel weight sort (over 8,192 components) and the parallel cap: the

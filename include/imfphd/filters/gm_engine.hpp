@@ -6,6 +6,7 @@
 //    of them (section 4); with one noise model this is the classic GM-PHD update (section 2);
 //  - kImf: one GM-PHD update per model, normalised per model, fused per (component,
 //    measurement) with model probabilities computed in the log domain (section 3).
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <cstdint>
@@ -189,20 +190,30 @@ class GmPhdEngine {
     pruned_ = true;  // emit_updated built no term below T (nor a NaN weight)
   }
 
+  // Leaves the mixture in the reducer's spatial order (MixtureReducer::reduce), on the merge axes.
   void reduce() {
     if (model_.brute_force)
-      reducer_.reduce(components_, model_.reduction, -1, -1);
+      reducer_.reduce(components_, model_.reduction, model_.merge_axes[0], model_.merge_axes[1], 1, false,
+                      MergeSearch::kEveryPair);
     else
       reducer_.reduce(components_, model_.reduction, model_.merge_axes[0], model_.merge_axes[1],
                       model_.threads, pruned_);
     pruned_ = false;
   }
 
-  // Every component with w above the threshold gives round(w) copies of its mean (Vo & Ma).
+  // Every component with w above the threshold gives round(w) copies of its mean (Vo & Ma),
+  // heaviest first (ties in mixture order), whatever order the mixture is kept in.
   std::vector<TargetEstimate> extract() const {
+    std::vector<std::size_t> extracted;
+    for (std::size_t j = 0; j < components_.size(); ++j)
+      if (components_[j].w > model_.extraction_threshold) extracted.push_back(j);
+    // Weight, then index: a strict order, so std::sort is stable here and needs no buffer.
+    std::sort(extracted.begin(), extracted.end(), [&](std::size_t a, std::size_t b) {
+      return components_[a].w > components_[b].w || (components_[a].w == components_[b].w && a < b);
+    });
     std::vector<TargetEstimate> out;
-    for (const auto& c : components_) {
-      if (!(c.w > model_.extraction_threshold)) continue;
+    for (std::size_t j : extracted) {
+      const auto& c = components_[j];
       const auto copies = std::max<long>(1, std::lround(c.w));
       for (long n = 0; n < copies; ++n) out.push_back({Vector(c.m), c.label, c.w});
     }

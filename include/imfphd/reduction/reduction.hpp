@@ -160,6 +160,10 @@ class MergeGate {
   bool ok_ = false;
 };
 
+// How the merge finds each head's candidates: in a grid (about J log J), or by testing every
+// remaining component (Table II as written, O(J^2): the reference the grid is tested against).
+enum class MergeSearch { kIndexed, kEveryPair };
+
 template <int NX>
 class MixtureReducer {
  public:
@@ -186,14 +190,31 @@ class MixtureReducer {
   // two state axes (axis1 < 0: one axis). A component i can pass the head j's test only if
   // (m_i - m_j)_a^2 <= U P_j,aa on every axis a (d' P^-1 d >= d_a^2 / P_aa), so only the box of
   // half-widths sqrt(U P_aa) (widened by a relative 1e-6 against round-off) is searched.
-  // Without an index (axis0 < 0) every head tests every remaining component: the brute-force
-  // reference. All paths give the same heads, members and moments, whatever `threads` is.
+  // Without an index (axis0 < 0, or MergeSearch::kEveryPair) every head tests every remaining
+  // component: the brute-force reference. All paths give the same heads, members and moments,
+  // whatever `threads` is.
   void merge(std::vector<Component>& in, double U, int axis0, int axis1, std::vector<Component>& out,
-             std::size_t threads = 1) {
-    if (in.empty() || axis0 < 0 || !(U < std::numeric_limits<double>::infinity())) {
-      rank_by_weight(in, in.size(), threads);
+             std::size_t threads = 1, MergeSearch search = MergeSearch::kIndexed) {
+    merge_placing(in, U, axis0, axis1, out, threads, search, 0);
+  }
+
+ private:
+  // merge(), except that with at most place_up_to heads they are emitted in reduce()'s spatial
+  // order (placed_), since reduce() will keep them all.
+  void merge_placing(std::vector<Component>& in, double U, int axis0, int axis1, std::vector<Component>& out,
+                     std::size_t threads, MergeSearch search, std::size_t place_up_to) {
+    // The grid over the axes also gives the heads' slots, which reduce() orders its output by.
+    with_slots_ = axis0 >= 0 && !in.empty();
+    place_up_to_ = place_up_to;
+    placed_ = false;
+    if (search == MergeSearch::kEveryPair || !with_slots_ || !(U < std::numeric_limits<double>::infinity())) {
+      if (with_slots_)
+        rank_by_weight(in, in.size(), threads, nullptr, [&] { build_grid(in, axis0, axis1); });
+      else
+        rank_by_weight(in, in.size(), threads);
       out.clear();
       merge_every_pair(in, U, out);
+      if (with_slots_) slots_of_heads(in.size());
       return;
     }
     // The grid needs the positions only, so it is built beside the weight sort.
@@ -207,47 +228,120 @@ class MixtureReducer {
       merge_by_heads(in, U, axis0, axis1, out);
   }
 
+ public:
   // Keeps the J_max heaviest (ties by position) in descending weight order and rescales them so
   // the total mass is unchanged (as Vo's code does).
   void cap(std::vector<Component>& components, std::size_t J_max, std::size_t threads = 1) {
     if (components.size() <= J_max) return;
-    double before = 0.0;
-    rank_by_weight(components, J_max, threads, &before);
-    // The ranks hold the weights (a NaN as -inf, which leaves `after > 0` as false as NaN would).
-    double after = 0.0;
-    for (std::size_t a = 0; a < J_max; ++a) after += order_[a].w;
-    const double scale = after > 0.0 ? before / after : 1.0;
+    const double scale = rank_heaviest(components, J_max, threads);
     resize_for_overwrite(kept_, J_max);
     parallel_chunks(J_max, chunk_plan(J_max, threads, kMinPerChunk),
                     [&](std::size_t, std::size_t first, std::size_t last) {
                       for (std::size_t a = first; a < last; ++a) {
                         kept_[a] = std::move(components[order_[a].index]);
-                        if (after > 0.0) kept_[a].w *= scale;
+                        kept_[a].w *= scale;
                       }
                     });
     components.swap(kept_);
   }
 
-  // Prune, merge (indexed on the given axes, or by brute force with axis0 < 0), cap. With
+  // Prune, merge (on the given axes; by brute force with axis0 < 0 or kEveryPair), cap. With
   // `already_pruned` the caller vouches that every weight is at least T (not NaN), and the pass
   // over the mixture that would find nothing to drop is skipped.
+  //
+  // With axis0 >= 0 the result is in spatial order, whichever the search: the components are
+  // ordered as their heads lie in the cells of the merge's grid over the pruned mixture (row by
+  // row, and by index within a cell). The next scan's update then emits nearby components
+  // together, so the next reduction's reads of them land near each other in memory; in weight
+  // order each was a read from anywhere in a mixture far larger than the cache. With axis0 < 0 the
+  // result is in weight order (heads first to last, then as cap() keeps them).
   void reduce(std::vector<Component>& components, const ReductionParameters& params, int axis0, int axis1,
-              std::size_t threads = 1, bool already_pruned = false) {
+              std::size_t threads = 1, bool already_pruned = false,
+              MergeSearch search = MergeSearch::kIndexed) {
     if (!already_pruned) prune(components, params.prune_threshold);
-    merge(components, params.merge_threshold, axis0, axis1, merged_, threads);
-    components.swap(merged_);
-    cap(components, params.max_components, threads);
+    merge_placing(components, params.merge_threshold, axis0, axis1, merged_, threads, search,
+                  params.max_components);
+    if (!with_slots_ || placed_) {
+      components.swap(merged_);
+      if (!with_slots_) cap(components, params.max_components, threads);
+      return;
+    }
+    keep_in_spatial_order(components, params.max_components, threads);
   }
 
  private:
+  // order_[0, J_max): the J_max heaviest of `components`, heaviest first; returns the factor that
+  // rescales them to the total mass of all (1 if theirs is not positive).
+  double rank_heaviest(const std::vector<Component>& components, std::size_t J_max, std::size_t threads) {
+    double before = 0.0;
+    rank_by_weight(components, J_max, threads, &before);
+    // The ranks hold the weights (a NaN as -inf, which leaves `after > 0` as false as NaN would).
+    double after = 0.0;
+    for (std::size_t a = 0; a < J_max; ++a) after += order_[a].w;
+    return after > 0.0 ? before / after : 1.0;
+  }
+
+  // The cap of reduce() after a merge that recorded its heads' slots: the merged components
+  // (merged_, in head order), or the J_max heaviest of them rescaled as cap() does, moved into
+  // `components` in the order of their heads' slots. That order is found by one pass over the
+  // slots, so it costs no sort; the move is the one cap() makes anyway.
+  void keep_in_spatial_order(std::vector<Component>& components, std::size_t J_max, std::size_t threads) {
+    const std::size_t H = merged_.size();
+    const bool capped = H > J_max;
+    const double scale = capped ? rank_heaviest(merged_, J_max, threads) : 1.0;
+    const std::size_t kept = capped ? J_max : H;
+    heads_in_slot_order(
+        kept, [&](std::size_t a) { return capped ? order_[a].index : static_cast<std::uint32_t>(a); });
+    resize_for_overwrite(components, kept);
+    parallel_chunks(kept, chunk_plan(kept, threads, kMinPerChunk),
+                    [&](std::size_t, std::size_t first, std::size_t last) {
+                      const bool fetch_ahead = kept >= kFetchAheadFrom;
+                      for (std::size_t a = first; a < last; ++a) {
+                        if (fetch_ahead && a + kPrefetchAhead < last)
+                          prefetch(merged_[spatial_order_[a + kPrefetchAhead]]);
+                        components[a] = std::move(merged_[spatial_order_[a]]);
+                        if (capped) components[a].w *= scale;
+                      }
+                    });
+  }
+
+  // spatial_order_[0, count): the heads head(0) .. head(count - 1) in the order of their slots.
+  template <class Head>
+  void heads_in_slot_order(std::size_t count, Head&& head) {
+    constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
+    const std::size_t S = grid_.size();
+    head_at_slot_.assign(S, kNone);
+    for (std::size_t a = 0; a < count; ++a) {
+      const std::uint32_t h = head(a);
+      head_at_slot_[head_slot_[h]] = h;
+    }
+    resize_for_overwrite(spatial_order_, S + 1);
+    std::size_t n = 0;
+    for (std::uint32_t h : head_at_slot_) {  // without a branch: which slots hold heads is a coin toss
+      spatial_order_[n] = h;
+      n += static_cast<std::size_t>(h != kNone);
+    }
+  }
+
+  // head_slot_[h]: the slot, in the grid over the merge's input, of head h, whose index in the
+  // input merge_every_pair left there.
+  void slots_of_heads(std::size_t J) {
+    const auto& items = grid_.items();
+    resize_for_overwrite(slot_of_index_, J);
+    for (std::size_t k = 0; k < J; ++k) slot_of_index_[items[k]] = static_cast<std::uint32_t>(k);
+    for (auto& h : head_slot_) h = slot_of_index_[h];
+  }
+
   // The greedy merge as Table II states it: each head tests every component not yet merged.
   void merge_every_pair(std::vector<Component>& in, double U, std::vector<Component>& out) {
     const std::size_t J = in.size();
     used_.assign(J, 0);  // by rank
+    head_slot_.clear();
     for (std::size_t a = 0; a < J; ++a) {
       if (used_[a]) continue;
       used_[a] = 1;
       const std::uint32_t j = order_[a].index;
+      head_slot_.push_back(j);  // the index for now; slots_of_heads makes it the slot
       const MergeGate<NX> gate(in[j], U);
       members_.assign(1, j);
       for (std::size_t b = a + 1; b < J; ++b)
@@ -274,6 +368,7 @@ class MixtureReducer {
     resize_for_overwrite(admitted_slots_, J);  // a head admits at most every other component
     members_.clear();
     head_begin_.clear();
+    head_slot_.clear();
     for (auto& staged : staged_) staged.valid = false;
     std::optional<MergeGate<NX>> gate;
     // A small mixture's slots stay in the cache, where fetching ahead only costs its box lookups.
@@ -300,6 +395,7 @@ class MixtureReducer {
       const auto first_admitted = admitted_slots_.begin();
       std::sort(first_admitted, first_admitted + static_cast<std::ptrdiff_t>(admitted));
       head_begin_.push_back(members_.size());
+      head_slot_.push_back(static_cast<std::uint32_t>(k));
       members_.push_back(j);
       for (std::size_t i = 0; i < admitted; ++i) members_.push_back(items[admitted_slots_[i] & 0xffffffffu]);
     }
@@ -313,6 +409,13 @@ class MixtureReducer {
   void emit_heads(std::vector<Component>& in, std::vector<Component>& out, std::size_t threads) {
     const std::size_t H = head_begin_.size() - 1;
     resize_for_overwrite(out, H);
+    // When reduce() will keep every head, each goes straight to its place in the spatial order.
+    placed_ = H <= place_up_to_;
+    if (placed_) {
+      heads_in_slot_order(H, [](std::size_t h) { return static_cast<std::uint32_t>(h); });
+      resize_for_overwrite(place_of_head_, H);
+      for (std::size_t q = 0; q < H; ++q) place_of_head_[spatial_order_[q]] = static_cast<std::uint32_t>(q);
+    }
     parallel_chunks(
         H, chunk_plan(H, threads, kMinPerChunk),
         [&](std::size_t, std::size_t first, std::size_t last) { emit_head_range(in, out, first, last); });
@@ -327,10 +430,11 @@ class MixtureReducer {
         for (std::size_t p = head_begin_[h + kPrefetchAhead]; p < head_begin_[h + kPrefetchAhead + 1]; ++p)
           prefetch(in[members_[p]]);
       const std::size_t b = head_begin_[h], e = head_begin_[h + 1];
+      Component& o = out[placed_ ? place_of_head_[h] : h];
       if (e - b == 1)
-        out[h] = std::move(in[members_[b]]);  // a lone head is its own merge, without round-off
+        o = std::move(in[members_[b]]);  // a lone head is its own merge, without round-off
       else
-        out[h] = merge_members(in, std::span<const std::uint32_t>(members_.data() + b, e - b));
+        o = merge_members(in, std::span<const std::uint32_t>(members_.data() + b, e - b));
     }
   }
 
@@ -357,9 +461,11 @@ class MixtureReducer {
     used_.assign(J, 0);  // by rank
     resize_for_overwrite(members_, J);
     resize_for_overwrite(head_begin_, J + 1);
+    resize_for_overwrite(head_slot_, J);
     if (threads <= 1) {
       const std::size_t H = choose_heads([](std::size_t) {});
       head_begin_.resize(H + 1);
+      head_slot_.resize(H);
       emit_heads(in, out, 1);
       return;
     }
@@ -401,6 +507,7 @@ class MixtureReducer {
     });
     out.resize(H);
     head_begin_.resize(H + 1);
+    head_slot_.resize(H);
   }
 
   // Pass 2: the greedy choice of heads and members, written to head_begin_ and members_ (sized
@@ -413,10 +520,11 @@ class MixtureReducer {
     for (std::size_t a = 0; a < J; ++a) {
       if (used_[a]) continue;
       head_begin_[h] = n;
+      const std::size_t k = slot_of_rank_[a];
+      head_slot_[h] = static_cast<std::uint32_t>(k);
       completed(h);
       ++h;
       members_[n++] = order_[a].index;
-      const std::size_t k = slot_of_rank_[a];
       for (std::size_t p = admitted_begin_[k]; p < admitted_begin_[k + 1]; ++p) {
         const std::uint32_t r = admitted_[p];
         if (used_[r]) continue;
@@ -722,6 +830,13 @@ class MixtureReducer {
   std::size_t nx_ = 0;
   std::vector<unsigned char> used_;
   GridIndex grid_;
+  // Per head (head order): its slot in grid_. Valid after a merge with with_slots_.
+  std::vector<std::uint32_t> head_slot_, head_at_slot_, spatial_order_, slot_of_index_, place_of_head_;
+  bool with_slots_ = false;
+  // A merge of at most this many heads emits them in spatial order (placed_), not in head order:
+  // reduce()'s J_max, as no cap follows; 0 for merge() called by itself.
+  std::size_t place_up_to_ = 0;
+  bool placed_ = false;
   std::vector<Component> merged_, kept_;
 };
 
@@ -753,9 +868,11 @@ void cap(std::vector<GmComponent<NX>>& components, std::size_t J_max) {
   MixtureReducer<NX>().cap(components, J_max);
 }
 
+// The merge tests every pair; axes given (axis0 >= 0) only put the result in reduce()'s spatial order.
 template <int NX>
-void reduce_brute_force(std::vector<GmComponent<NX>>& components, const ReductionParameters& params) {
-  MixtureReducer<NX>().reduce(components, params, -1, -1);
+void reduce_brute_force(std::vector<GmComponent<NX>>& components, const ReductionParameters& params,
+                        int axis0 = -1, int axis1 = -1) {
+  MixtureReducer<NX>().reduce(components, params, axis0, axis1, 1, false, MergeSearch::kEveryPair);
 }
 
 // reduce_brute_force with the bucketed merge: the same result.
