@@ -206,6 +206,10 @@ std::size_t replay(const fs::path& dir, FuzzBody body) {
 // - regressions/fuzz_scenario_toml/toml_unreachable_control_char_in_string: a raw control
 //   character in a one-line string let toml++ end the string where the non-ASCII scan did not, and
 //   reach the same branch on U+013A; raw control characters are now rejected first.
+// - regressions/fuzz_scenario_toml/toml_unreachable_multi_line_escape_non_ascii: in a multi-line
+//   basic string, a backslash followed by U+0427 reached the same branch through toml++'s
+//   line-ending-backslash check; that, and a non-ASCII character first after a line-ending
+//   backslash, are now rejected first.
 TEST(FileRobustness, KeptFuzzInputsReplayCleanly) {
   GTEST_FLAG_SET(death_test_style, "threadsafe");
   const auto run = [&](const std::string& target, FuzzBody body) {

@@ -525,6 +525,39 @@ TEST(ScenarioToml, QuoteInsideATokenOpensNoString) {
   }
 }
 
+// In a multi-line basic string toml++ 3.3 asks whether the character after a backslash, and the
+// first after a line-ending backslash's line breaks, is whitespace, and reaches the same
+// unreachable branch on some non-ASCII ones (the kept fuzz input
+// toml_unreachable_multi_line_escape_non_ascii). Both are positioned errors; a \u escape there,
+// and non-ASCII text elsewhere in the string, still read.
+TEST(ScenarioToml, NonAsciiAfterABackslashInAMultiLineStringIsAPositionedError) {
+  struct Case {
+    std::string text;
+    std::size_t line, column;
+  };
+  for (const Case& c :
+       {Case{"name = \"\"\"a\\\xc3\xa9\"\"\"\n", 1, 13}, Case{"name = \"\"\"a\\\n  \xc3\xa9\"\"\"\n", 2, 3},
+        Case{"name = \"\"\"a\\ \t\r\n\n\xd0\xa7\"\"\"\n", 3, 1}}) {
+    try {
+      (void)parse_scenario_toml(c.text, "m.toml");
+      ADD_FAILURE() << "accepted: " << c.text;
+    } catch (const ParseError& e) {
+      EXPECT_NE(std::string(e.what()).find("backslash"), std::string::npos) << e.what();
+      EXPECT_EQ(e.where().line, c.line) << e.what();
+      EXPECT_EQ(e.where().column, c.column) << e.what();
+    }
+  }
+  const std::string base = scenario_to_toml(paper_scenario());
+  for (const auto& [name, expected] :
+       {std::pair<std::string, std::string>{"name = \"\"\"p\\\n  \\u00e4per\"\"\"", "p\xc3\xa4per"},
+        std::pair<std::string, std::string>{"name = \"\"\"\xc3\xa9 \\\\ \xc3\xa9\"\"\"",
+                                            "\xc3\xa9 \\ \xc3\xa9"}}) {
+    std::string text = base;
+    text.replace(text.find("name = \"paper\""), 14, name);
+    EXPECT_EQ(parse_scenario_toml(text, "ok.toml").name, expected) << name;
+  }
+}
+
 // TOML allows no raw control character but tab; toml++ could end a string with one in it where
 // the non-ASCII scan did not (the kept fuzz input toml_unreachable_control_char_in_string).
 TEST(ScenarioToml, ControlCharacterIsAPositionedError) {

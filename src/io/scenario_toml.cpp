@@ -599,13 +599,40 @@ std::string format_seed(std::uint64_t seed) {
 namespace {
 // toml++ 3.3 reaches an unreachable branch (undefined behaviour) on some non-ASCII characters
 // where whitespace may stand, so every non-ASCII byte outside strings and comments is rejected
-// here first, with its position; TOML allows non-ASCII only there anyway.
+// here first, with its position; TOML allows non-ASCII only there anyway. Inside multi-line basic
+// strings the two places where toml++ asks the same question are checked too.
 void reject_non_ascii_outside_strings(std::string_view text, const std::string& source_name) {
   std::size_t i = text.substr(0, 3) == "\xEF\xBB\xBF" ? 3 : 0;
   std::size_t line = 1, line_start = i;
-  const auto fail = [&](std::size_t at) {
-    throw ParseError(SourceLocation{source_name, line, at - line_start + 1},
-                     "non-ASCII character outside a string or comment");
+  const auto fail_with = [&](std::size_t at, const char* what) {
+    throw ParseError(SourceLocation{source_name, line, at - line_start + 1}, what);
+  };
+  const auto fail = [&](std::size_t at) { fail_with(at, "non-ASCII character outside a string or comment"); };
+  const auto non_ascii = [&](std::size_t at) {
+    return at < text.size() && static_cast<unsigned char>(text[at]) >= 0x80;
+  };
+  // In a multi-line basic string toml++ asks the same whitespace question of the character after
+  // a backslash, and of the first one after a line-ending backslash's spaces and line breaks.
+  // The first is an invalid escape anyway; the second is valid TOML, refused with a way round it.
+  const auto skip_multi_line_escape = [&] {
+    if (non_ascii(i + 1)) fail_with(i + 1, "non-ASCII character after a backslash (not an escape)");
+    std::size_t k = i + 1;
+    while (k < text.size() && (text[k] == ' ' || text[k] == '\t')) ++k;
+    if (k < text.size() && text[k] == '\r') ++k;
+    if (k >= text.size() || text[k] != '\n') {
+      i += 2;  // an ordinary escape (or a stray backslash toml++ reports)
+      return;
+    }
+    for (i = k; i < text.size() && (text[i] == ' ' || text[i] == '\t' || text[i] == '\r' || text[i] == '\n');
+         ++i)
+      if (text[i] == '\n') {
+        ++line;
+        line_start = i + 1;
+      }
+    if (non_ascii(i))
+      fail_with(i,
+                "non-ASCII character first after a line-ending backslash, which the TOML reader cannot take "
+                "(write it as a \\u escape)");
   };
   const auto skip_string = [&](std::string_view quote, bool escapes) {
     i += quote.size();
@@ -615,7 +642,10 @@ void reject_non_ascii_outside_strings(std::string_view text, const std::string& 
         ++line;
         line_start = i + 1;
       }
-      i += escapes && text[i] == '\\' ? 2 : 1;
+      if (escapes && text[i] == '\\' && quote.size() == 3)
+        skip_multi_line_escape();
+      else
+        i += escapes && text[i] == '\\' ? 2 : 1;
     }
     i += quote.size();
   };
