@@ -165,6 +165,10 @@ TEST(FastReduction, ReduceLeavesTheMixtureInTheOrderOfItsHeadsInTheGrid) {
     auto oracle = pruned;
     reduce_brute_force(oracle, params, 0, 2);
     expect_same(oracle, reduced);
+    // The three passes on one thread (their serial walk, then the cap in spatial order).
+    auto in_passes = pruned;
+    MixtureReducer<4>(0, 0).reduce(in_passes, params, 0, 2);
+    expect_same(oracle, in_passes);
 
     prune(pruned, params.prune_threshold);
     std::vector<double> x, y;

@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <iterator>
 #include <limits>
+#include <utility>
 #include <vector>
 
 #include "imfphd/core/buffer_reuse.hpp"
@@ -204,18 +205,19 @@ class GmPhdEngine {
   // Every component with w above the threshold gives round(w) copies of its mean (Vo & Ma),
   // heaviest first (ties in mixture order), whatever order the mixture is kept in.
   std::vector<TargetEstimate> extract() const {
-    std::vector<std::size_t> extracted;
+    // (weight, index) pairs: sorting them reads no component, and the index breaks ties, so the
+    // order is strict and std::sort needs no buffer.
+    std::vector<std::pair<double, std::size_t>> extracted;
     for (std::size_t j = 0; j < components_.size(); ++j)
-      if (components_[j].w > model_.extraction_threshold) extracted.push_back(j);
-    // Weight, then index: a strict order, so std::sort is stable here and needs no buffer.
-    std::sort(extracted.begin(), extracted.end(), [&](std::size_t a, std::size_t b) {
-      return components_[a].w > components_[b].w || (components_[a].w == components_[b].w && a < b);
+      if (components_[j].w > model_.extraction_threshold) extracted.emplace_back(components_[j].w, j);
+    std::sort(extracted.begin(), extracted.end(), [](const auto& a, const auto& b) {
+      return a.first > b.first || (a.first == b.first && a.second < b.second);
     });
     std::vector<TargetEstimate> out;
-    for (std::size_t j : extracted) {
+    for (const auto& [w, j] : extracted) {
       const auto& c = components_[j];
-      const auto copies = std::max<long>(1, std::lround(c.w));
-      for (long n = 0; n < copies; ++n) out.push_back({Vector(c.m), c.label, c.w});
+      const auto copies = std::max<long>(1, std::lround(w));
+      for (long n = 0; n < copies; ++n) out.push_back({Vector(c.m), c.label, w});
     }
     return out;
   }
