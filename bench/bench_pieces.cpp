@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <random>
 #include <vector>
 
 #include "imfphd/filters/gm_engine.hpp"
@@ -128,15 +129,25 @@ void BM_MergeBruteForce(benchmark::State& state) {
 }
 BENCHMARK(BM_MergeBruteForce)->Unit(benchmark::kMillisecond);
 
-// The weight order of the updated mixture's first `n` components (n at most its size): the
-// high-bits radix sort and insertion pass below kRadixSortFrom, the full radix sort from there.
+// The weight order of `n` weights drawn like the updated mixture's: below its size its first n;
+// above, its weights again and again, each scaled by a random factor within 1 %, so that the
+// many-run and two-level paths (kTwoLevelSortFrom) see weights spread as the filter spreads them
+// and not copies of a few thousand.
 void BM_SortByWeight(benchmark::State& state) {
   const auto& p = pieces();
-  const auto n = std::min(static_cast<std::size_t>(state.range(0)), p.updated.size());
+  const auto n = static_cast<std::size_t>(state.range(0));
+  std::vector<double> weights(n);
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> scale(0.99, 1.01);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double w = p.updated[i % p.updated.size()].w;
+    weights[i] = i < p.updated.size() ? w : w * scale(rng);
+  }
   std::vector<WeightRank> ranks(n), scratch;
+  std::vector<std::uint32_t> ends;
   for (auto _ : state) {
-    for (std::size_t i = 0; i < n; ++i) ranks[i] = {p.updated[i].w, static_cast<std::uint32_t>(i)};
-    sort_by_weight(ranks, scratch);
+    for (std::size_t i = 0; i < n; ++i) ranks[i] = {weights[i], static_cast<std::uint32_t>(i)};
+    sort_by_weight(ranks, scratch, ends);
     benchmark::DoNotOptimize(ranks.data());
   }
   state.counters["ranks"] = static_cast<double>(n);
@@ -145,8 +156,9 @@ BENCHMARK(BM_SortByWeight)
     ->Arg(128)
     ->Arg(2047)
     ->Arg(2048)
-    ->Arg(4000)
-    ->Arg(1 << 20)
+    ->Arg(5000)
+    ->Arg(100000)
+    ->Arg(627000)  // the 2,500-tile world's updated mixture
     ->Unit(benchmark::kMicrosecond);
 
 }  // namespace

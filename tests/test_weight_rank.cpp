@@ -58,13 +58,13 @@ TEST(WeightRank, RadixSortEqualsStdSortOnTiesZerosInfinitiesAndSubnormals) {
                                        std::numeric_limits<double>::denorm_min(),
                                        -std::numeric_limits<double>::denorm_min()};
   expect_std_sort_order(special);
-  // The same values repeated past kRadixSortFrom, where the radix sort takes over from std::sort.
+  // The same values repeated past kRadixSortFrom, where the distribution into many runs takes over.
   std::vector<double> many;
   while (many.size() < kRadixSortFrom + 7) many.insert(many.end(), special.begin(), special.end());
   expect_std_sort_order(many);
   std::mt19937_64 rng(11);
-  for (const std::size_t n :
-       std::vector<std::size_t>{2, 100, kRadixSortFrom - 1, kRadixSortFrom, 5000, 200000}) {
+  for (const std::size_t n : std::vector<std::size_t>{2, 100, kRadixSortFrom - 1, kRadixSortFrom, 5000,
+                                                      200000, kTwoLevelSortFrom + 5}) {
     std::vector<double> w(n);
     // A few distinct values, so that most of the order falls to the index, then spread weights
     // as the filter makes them, from the prune threshold to several targets' worth.
@@ -76,8 +76,9 @@ TEST(WeightRank, RadixSortEqualsStdSortOnTiesZerosInfinitiesAndSubnormals) {
     for (auto& x : w) x = std::pow(10.0, log10w(rng));
     for (std::size_t i = 0; i < n / 10; ++i) w[rng() % n] = w[rng() % n];  // some exact ties
     expect_std_sort_order(w);
-    // Weights a few ulps apart, in random order: they share their keys' high bits, so below
-    // kRadixSortFrom only the insertion pass can order them.
+    // Weights a few ulps apart, in random order: below kRadixSortFrom they share their keys'
+    // high bits, so only the insertion pass can order them; from there they crowd a few runs,
+    // which std::sort orders.
     std::uniform_int_distribution<int> ulps(0, 40);
     for (auto& x : w) {
       x = 0.3;

@@ -516,8 +516,29 @@ class MixtureReducer {
   template <class Completed>
   std::size_t choose_heads(Completed&& completed) {
     const std::size_t J = order_.size();
+    const bool fetch_ahead = J >= kFetchAheadFrom;
     std::size_t h = 0, n = 0;
     for (std::size_t a = 0; a < J; ++a) {
+#if defined(__GNUC__) || defined(__clang__)
+      // The walk is in rank order, but each rank's list, and its members' flags and indices, lie
+      // anywhere in memory. So, as the head loop does, it fetches in stages ahead of itself: a
+      // later rank's list bounds, then its list, then its members' flags and indices. (Written
+      // here and not as a function: GCC took such a function, which only prefetches, for one
+      // without effects and dropped the call.)
+      if (fetch_ahead) {
+        if (a + kFetchComponentAhead < J)
+          __builtin_prefetch(admitted_begin_.data() + slot_of_rank_[a + kFetchComponentAhead]);
+        if (a + kFetchRowsAhead < J)
+          __builtin_prefetch(admitted_.data() + admitted_begin_[slot_of_rank_[a + kFetchRowsAhead]]);
+        if (a + kFetchSlotsAhead < J) {
+          const std::size_t k = slot_of_rank_[a + kFetchSlotsAhead];
+          for (std::size_t p = admitted_begin_[k]; p < admitted_begin_[k + 1]; ++p) {
+            __builtin_prefetch(used_.data() + admitted_[p]);
+            __builtin_prefetch(order_.data() + admitted_[p]);
+          }
+        }
+      }
+#endif
       if (used_[a]) continue;
       head_begin_[h] = n;
       const std::size_t k = slot_of_rank_[a];
@@ -656,7 +677,9 @@ class MixtureReducer {
     return looked_at;
   }
 
-  std::size_t stride() const { return NX == Eigen::Dynamic ? nx_ : static_cast<std::size_t>(NX); }
+  std::size_t stride() const {
+    return NX == Eigen::Dynamic ? nx_ : static_cast<std::size_t>(NX);
+  }
   Eigen::Map<const StateVector<NX>> slot_mean(std::size_t k) const {
     return {slot_mean_.data() + k * stride(), static_cast<Eigen::Index>(nx_)};
   }
@@ -808,12 +831,12 @@ class MixtureReducer {
     if (plan.threads > 1) {
       parallel_chunks(2, {2, 2}, [&](std::size_t c, std::size_t, std::size_t) {
         if (c == 0)
-          sort_by_weight(order_, order_scratch_);
+          sort_by_weight(order_, order_scratch_, order_ends_);
         else
           beside();
       });
     } else {
-      sort_by_weight(order_, order_scratch_);
+      sort_by_weight(order_, order_scratch_, order_ends_);
       beside();
     }
     if (count < n) order_.resize(count);
@@ -821,6 +844,7 @@ class MixtureReducer {
 
   std::size_t parallel_merge_from_, serial_passes_from_;
   std::vector<WeightRank> order_, order_scratch_;
+  std::vector<std::uint32_t> order_ends_;  // sort_by_weight's working space
   std::vector<std::uint32_t> rank_, members_, slot_rank_, slot_of_rank_, admitted_, admitted_count_;
   std::vector<std::size_t> head_begin_, admitted_begin_;
   std::vector<std::uint64_t> admitted_slots_;

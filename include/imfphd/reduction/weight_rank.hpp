@@ -1,8 +1,8 @@
 #pragma once
 // The greedy order of the mixture reduction (heaviest first, ties by position) and a sort into
 // it. Every scan ranks hundreds of thousands of components, where a comparison sort was one of
-// the costliest steps of the merge; a radix sort on the weights' bits gives the same order in a
-// few passes over memory.
+// the costliest steps of the merge; distributing the ranks by their weights' bits (a most
+// significant digit first radix sort) gives the same order in a few passes over memory.
 #include <algorithm>
 #include <array>
 #include <bit>
@@ -31,10 +31,9 @@ inline std::uint64_t descending_weight_key(double w) {
   return ~ascending;
 }
 
-// Below this many ranks sort_few_by_weight is used: the full radix sort's fixed cost, clearing
-// and summing its digit counts, is about 6 us. `imfphd_bench --benchmark_filter=SortByWeight`
-// (weights of an updated 25-tile mixture), each sort alone: 128 ranks 1.4 us against 7.0 us
-// (std::sort then); 2,047 ranks 30.6 against 28.3 us; 4,000 ranks 65.7 against 50.8 us.
+// Below this many ranks sort_few_by_weight is used, whose counts fit on the stack.
+// `imfphd_bench --benchmark_filter=SortByWeight` (weights of an updated 25-tile mixture), each
+// sort alone, against std::sort: 128 ranks 1.4 against 7.0 us.
 inline constexpr std::size_t kRadixSortFrom = 2048;
 
 // sort_by_weight for a few ranks. A comparison sort of random weights mispredicts about every
@@ -81,40 +80,107 @@ inline void sort_few_by_weight(std::vector<WeightRank>& v, std::vector<WeightRan
   }
 }
 
+namespace detail {
+
+// A run of ranks that share a bucket: few, and mostly in order already.
+inline void sort_run(WeightRank* first, WeightRank* last) {
+  constexpr std::ptrdiff_t kInsertionUpTo = 32;
+  if (last - first > kInsertionUpTo) {  // a crowded bucket: many weights within a few ulps
+    std::sort(first, last);
+    return;
+  }
+  for (WeightRank* i = first + 1; i < last; ++i) {
+    if (!(*i < *(i - 1))) continue;
+    const WeightRank r = *i;
+    WeightRank* j = i;
+    for (; j > first && r < *(j - 1); --j) *j = *(j - 1);
+    *j = r;
+  }
+}
+
+// Writes src[0, n) to dst in `buckets` (a power of two) runs by the position of each key in
+// the keys' range, a monotone map, so that run b holds the ranks of keys below run b + 1's.
+// Stable: equal keys keep their order. On return ends[b] is where run b ends in dst.
+inline void distribute(const WeightRank* src, std::size_t n, WeightRank* dst, std::uint32_t* ends,
+                       std::size_t buckets) {
+  std::uint64_t lo = ~std::uint64_t{0}, hi = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::uint64_t key = descending_weight_key(src[i].w);
+    lo = std::min(lo, key);
+    hi = std::max(hi, key);
+  }
+  // (hi - lo) >> shift < buckets
+  const int shift = std::max(0, static_cast<int>(std::bit_width(hi - lo)) - std::countr_zero(buckets));
+  const auto bucket = [&](const WeightRank& r) { return (descending_weight_key(r.w) - lo) >> shift; };
+  std::fill_n(ends, buckets, 0u);
+  for (std::size_t i = 0; i < n; ++i) ++ends[bucket(src[i])];
+  std::uint32_t next = 0;
+  for (std::size_t b = 0; b < buckets; ++b) {
+    const std::uint32_t count = ends[b];
+    ends[b] = next;
+    next += count;
+  }
+  for (std::size_t i = 0; i < n; ++i) dst[ends[bucket(src[i])]++] = src[i];
+}
+
+// src[0, n) sorted into dst: one distribution into about n runs, then each run sorted.
+inline void sort_by_buckets(const WeightRank* src, std::size_t n, WeightRank* dst, std::uint32_t* ends,
+                            std::size_t most_buckets) {
+  const std::size_t buckets = std::clamp<std::size_t>(std::bit_ceil(n), 16, most_buckets);
+  distribute(src, n, dst, ends, buckets);
+  std::uint32_t begin = 0;
+  for (std::size_t b = 0; b < buckets; ++b) {
+    sort_run(dst + begin, dst + ends[b]);
+    begin = ends[b];
+  }
+}
+
+}  // namespace detail
+
+// From this many ranks sort_by_weight distributes twice: into a few thousand runs, then each run
+// (a few hundred ranks, in the cache) into runs of its own. A single distribution over a million
+// runs writes all over memory. `imfphd_bench --benchmark_filter=SortByWeight`.
+inline constexpr std::size_t kTwoLevelSortFrom = std::size_t{1} << 18;
+inline constexpr std::size_t kTopLevelRuns = 2048;
+
 // Sorts v (no NaN weights) into WeightRank's order, the result std::sort would give, provided v
-// lists equal weights in ascending index (as it does when filled in index order): a stable
-// least-significant-digit radix sort keeps them so. Digits on which all keys agree are skipped.
-inline void sort_by_weight(std::vector<WeightRank>& v, std::vector<WeightRank>& scratch) {
-  constexpr int kBits = 11;
-  constexpr std::size_t kBuckets = std::size_t{1} << kBits;
-  constexpr int kDigits = (64 + kBits - 1) / kBits;
+// lists equal weights in ascending index (as it does when filled in index order): the
+// distributions are stable, and a run sorts by the full order. The keys spread over their range
+// about as log w does, so the runs are short; a crowded run falls to std::sort. `scratch` and
+// `ends` are working space, kept by a caller that sorts every scan so that it does not allocate.
+inline void sort_by_weight(std::vector<WeightRank>& v, std::vector<WeightRank>& scratch,
+                           std::vector<std::uint32_t>& ends) {
   const std::size_t n = v.size();
   if (n < 2) return;
   if (n < kRadixSortFrom) {
     sort_few_by_weight(v, scratch);
     return;
   }
-  std::vector<std::array<std::size_t, kBuckets>> count(kDigits);
-  for (auto& c : count) c.fill(0);
-  for (const WeightRank& r : v) {
-    const std::uint64_t key = descending_weight_key(r.w);
-    for (int d = 0; d < kDigits; ++d) ++count[d][(key >> (d * kBits)) & (kBuckets - 1)];
-  }
   scratch.resize(n);
-  for (int d = 0; d < kDigits; ++d) {
-    auto& c = count[d];
-    const std::uint64_t first_digit = (descending_weight_key(v.front().w) >> (d * kBits)) & (kBuckets - 1);
-    if (c[first_digit] == n) continue;  // every key has this digit: the pass would not move anything
-    std::size_t start = 0;
-    for (auto& bucket : c) {
-      const std::size_t k = bucket;
-      bucket = start;
-      start += k;
-    }
-    for (const WeightRank& r : v)
-      scratch[c[(descending_weight_key(r.w) >> (d * kBits)) & (kBuckets - 1)]++] = r;
+  if (n < kTwoLevelSortFrom) {
+    ends.resize(std::bit_ceil(n));
+    detail::sort_by_buckets(v.data(), n, scratch.data(), ends.data(), kTwoLevelSortFrom);
     v.swap(scratch);
+    return;
   }
+  // The top level's runs in scratch, each then sorted into its place in v.
+  std::array<std::uint32_t, kTopLevelRuns> top;
+  detail::distribute(v.data(), n, scratch.data(), top.data(), kTopLevelRuns);
+  std::uint32_t begin = 0;
+  for (const std::uint32_t end : top) {
+    const std::size_t count = end - begin;
+    if (count > 0) {
+      ends.resize(std::max<std::size_t>(std::bit_ceil(count), 16));
+      detail::sort_by_buckets(scratch.data() + begin, count, v.data() + begin, ends.data(),
+                              kTwoLevelSortFrom);
+    }
+    begin = end;
+  }
+}
+
+inline void sort_by_weight(std::vector<WeightRank>& v, std::vector<WeightRank>& scratch) {
+  std::vector<std::uint32_t> ends;
+  sort_by_weight(v, scratch, ends);
 }
 
 }  // namespace imfphd
