@@ -604,6 +604,10 @@ class MixtureReducer {
     admitted_begin_.resize(J + 1);
     admitted_begin_[0] = 0;
     for (std::size_t k = 0; k < J; ++k) admitted_begin_[k + 1] = admitted_begin_[k] + admitted_count_[k];
+    if (plan.chunks == 1) {  // one list already: take it (its old buffer is the next scan's part)
+      admitted_.swap(admitted_parts_[0].value);
+      return true;
+    }
     admitted_.resize(admitted_begin_[J]);
     parallel_chunks(J, plan, [&](std::size_t c, std::size_t first, std::size_t) {
       std::copy(admitted_parts_[c].value.begin(), admitted_parts_[c].value.end(),
@@ -794,10 +798,12 @@ class MixtureReducer {
         const std::uint32_t i = items[k];
         slot_rank_[k] = rank_[i];
         slot_of_rank_[rank_[i]] = static_cast<std::uint32_t>(k);
-        std::copy_n(in[i].m.data(), nx_, slot_mean_.data() + k * nx_);
+        // stride(), a constant for the fixed-size types, lets the copies inline: with nx_ each
+        // was a call to memmove, 1.5 % of a 2,500-tile scan.
+        std::copy_n(in[i].m.data(), stride(), slot_mean_.data() + k * stride());
         slot_x_[k] = in[i].m[axis0];
         slot_y_[k] = axis1 >= 0 ? in[i].m[axis1] : 0.0;
-        std::copy_n(in[i].P.data(), nx_ * nx_, slot_cov_.data() + k * nx_ * nx_);
+        std::copy_n(in[i].P.data(), stride() * stride(), slot_cov_.data() + k * stride() * stride());
       }
     });
   }
