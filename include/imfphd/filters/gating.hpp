@@ -99,6 +99,9 @@ GatedPairs gate_brute_force(const std::vector<UpdateTerms<NX, NZ>>& terms, std::
 struct GatingWorkspace {
   GridIndex grid;
   std::vector<double> x, y;
+  // The coordinates again in the grid's cell order (grid.items()), so that a gate box's rows
+  // are read in order.
+  std::vector<double> slot_x, slot_y;
   std::vector<PerChunk<GatedPairs>> parts;  // per chunk
   std::vector<std::size_t> pair_base;       // per chunk: its first pair in the joined list
 };
@@ -114,6 +117,13 @@ void index_measurements(const MeasurementColumns<NZ>& Z, GatingWorkspace& ws) {
     if (Z.rows() > 1) ws.y[i] = Z(1, static_cast<Eigen::Index>(i));
   }
   ws.grid.build(ws.x.data(), Z.rows() > 1 ? ws.y.data() : nullptr, M);
+  const auto& items = ws.grid.items();
+  ws.slot_x.resize(M);
+  ws.slot_y.resize(M);
+  for (std::size_t s = 0; s < M; ++s) {
+    ws.slot_x[s] = ws.x[items[s]];
+    ws.slot_y[s] = Z.rows() > 1 ? ws.y[items[s]] : 0.0;
+  }
 }
 
 // The bounding box, on the first one or two measurement axes, of component j's gate: the ellipse
@@ -147,11 +157,13 @@ GateBox gate_box(const UpdateTerms<NX, NZ>* t, std::size_t L, double threshold, 
 }
 
 // Components first..last-1 against the measurements in their gates' bounding boxes (gate_box).
-// Candidates are scored in increasing measurement index with score_pair, so the pairs (and every
-// number computed from them) are exactly those of gate_brute_force.
+// The measurements of the cells the box meets are box-tested first, row by row in cell order and
+// without branches (whether one lies in the box is a coin toss); only those inside are scored,
+// in increasing measurement index with score_pair, so the pairs (and every number computed from
+// them) are exactly those of gate_brute_force.
 template <int NX, int NZ>
 void gate_range_indexed(const std::vector<UpdateTerms<NX, NZ>>& terms, std::size_t L,
-                        const MeasurementColumns<NZ>& Z, double threshold, const GridIndex& grid,
+                        const MeasurementColumns<NZ>& Z, double threshold, const GatingWorkspace& ws,
                         std::size_t first, std::size_t last, GatedPairs& out) {
   out.models = L;
   out.z.clear();
@@ -159,13 +171,27 @@ void gate_range_indexed(const std::vector<UpdateTerms<NX, NZ>>& terms, std::size
   out.offsets.assign(last - first + 1, 0);
   thread_local std::vector<std::uint32_t> candidates;
   const bool two_d = Z.rows() > 1;
+  const std::uint32_t* items = ws.grid.items().data();
+  const double* xs = ws.slot_x.data();
+  const double* ys = ws.slot_y.data();
   for (std::size_t j = first; j < last; ++j) {
     const GateBox box = gate_box(terms.data() + j * L, L, threshold, two_d);
-    candidates.clear();
-    grid.visit(box.lo[0], box.hi[0], two_d ? box.lo[1] : 0.0, two_d ? box.hi[1] : 0.0,
-               [&](std::uint32_t i) { candidates.push_back(i); });
-    std::sort(candidates.begin(), candidates.end());
-    for (std::uint32_t i : candidates) {
+    const GridIndex::CellRange cells =
+        ws.grid.cells_meeting(box.lo[0], box.hi[0], two_d ? box.lo[1] : 0.0, two_d ? box.hi[1] : 0.0);
+    std::size_t n = 0;
+    ws.grid.for_each_row(cells, [&](std::size_t begin, std::size_t end) {
+      if (candidates.size() < n + (end - begin)) candidates.resize(2 * (n + (end - begin)));
+      std::uint32_t* out_slot = candidates.data() + n;
+      std::size_t kept = 0;
+      for (std::size_t s = begin; s < end; ++s) {
+        out_slot[kept] = items[s];
+        kept += static_cast<std::size_t>(box.holds(xs[s], ys[s]));
+      }
+      n += kept;
+    });
+    std::sort(candidates.begin(), candidates.begin() + static_cast<std::ptrdiff_t>(n));
+    for (std::size_t c = 0; c < n; ++c) {
+      const std::uint32_t i = candidates[c];
       const MeasurementVector<NZ> z = Z.col(static_cast<Eigen::Index>(i));
       score_pair(terms, j, L, z, threshold, i, out);
     }
@@ -226,10 +252,10 @@ void gate_indexed(const std::vector<UpdateTerms<NX, NZ>>& terms, std::size_t L,
   const std::size_t J = L == 0 ? 0 : terms.size() / L;
   index_measurements<NZ>(Z, ws);
   const ChunkPlan plan = chunk_plan(J, threads);
-  if (plan.chunks == 1) return gate_range_indexed<NX, NZ>(terms, L, Z, threshold, ws.grid, 0, J, out);
+  if (plan.chunks == 1) return gate_range_indexed<NX, NZ>(terms, L, Z, threshold, ws, 0, J, out);
   ws.parts.resize(plan.chunks);
   parallel_chunks(J, plan, [&](std::size_t c, std::size_t first, std::size_t last) {
-    gate_range_indexed<NX, NZ>(terms, L, Z, threshold, ws.grid, first, last, ws.parts[c].value);
+    gate_range_indexed<NX, NZ>(terms, L, Z, threshold, ws, first, last, ws.parts[c].value);
   });
   // Join the chunks' pair lists in order, each chunk copying its own share.
   ws.pair_base.resize(plan.chunks + 1);
