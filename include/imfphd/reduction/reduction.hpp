@@ -751,7 +751,14 @@ class MixtureReducer {
   Eigen::Map<const StateVector<NX>> slot_mean(std::size_t k) const {
     return {slot_mean_.data() + k * stride(), static_cast<Eigen::Index>(nx_)};
   }
+  Eigen::Map<StateVector<NX>> slot_mean(std::size_t k) {
+    return {slot_mean_.data() + k * stride(), static_cast<Eigen::Index>(nx_)};
+  }
   Eigen::Map<const StateCovariance<NX>> slot_cov(std::size_t k) const {
+    const auto n = static_cast<Eigen::Index>(nx_);
+    return {slot_cov_.data() + k * stride() * stride(), n, n};
+  }
+  Eigen::Map<StateCovariance<NX>> slot_cov(std::size_t k) {
     const auto n = static_cast<Eigen::Index>(nx_);
     return {slot_cov_.data() + k * stride() * stride(), n, n};
   }
@@ -862,12 +869,12 @@ class MixtureReducer {
         const std::uint32_t i = items[k];
         slot_rank_[k] = rank_[i];
         slot_of_rank_[rank_[i]] = static_cast<std::uint32_t>(k);
-        // stride(), a constant for the fixed-size types, lets the copies inline: with nx_ each
-        // was a call to memmove, 1.5 % of a 2,500-tile scan.
-        std::copy_n(in[i].m.data(), stride(), slot_mean_.data() + k * stride());
+        // As Eigen assignments the copies inline for the fixed-size types (std::copy_n, even of
+        // a constant length, called memmove). What remains of this loop's cost is the reads.
+        slot_mean(k) = in[i].m;
         slot_x_[k] = in[i].m[axis0];
         slot_y_[k] = axis1 >= 0 ? in[i].m[axis1] : 0.0;
-        std::copy_n(in[i].P.data(), stride() * stride(), slot_cov_.data() + k * stride() * stride());
+        slot_cov(k) = in[i].P;
       }
     });
   }
