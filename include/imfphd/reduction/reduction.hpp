@@ -6,6 +6,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <optional>
 #include <span>
@@ -384,7 +385,7 @@ class MixtureReducer {
       const std::uint32_t j = order_[a].index;
       gate.reset();  // formed only when the box holds an unmerged component besides the head
       std::size_t admitted = 0;
-      const auto unmerged = [this](std::size_t k2) { return used_[k2] == 0; };
+      const auto unmerged = [this](std::size_t step) { return unmerged_bits(step); };
       visit_box(k, U, axis0, axis1, unmerged, [&](std::size_t k2) {
         if (!gate) gate.emplace(slot_mean(k), slot_cov(k), U);
         // Whether the gate admits is a coin toss, so it is recorded without a branch.
@@ -593,7 +594,7 @@ class MixtureReducer {
         const std::uint32_t r = slot_rank_[k];
         const std::size_t before = part.size();
         gate.reset();  // formed only for a component with a lighter candidate in its box
-        const auto lighter = [this, r](std::size_t k2) { return slot_rank_[k2] > r; };
+        const auto lighter = [this, r](std::size_t step) { return lighter_bits(step, r); };
         visited += visit_box(k, U, axis0, axis1, lighter, [&](std::size_t k2) {
           const std::uint32_t r2 = slot_rank_[k2];
           if (!gate) gate.emplace(slot_mean(k), slot_cov(k), U);
@@ -641,7 +642,8 @@ class MixtureReducer {
   }
 
   // Calls f(slot) for every component whose axis coordinates lie in the box of the head in slot
-  // k and for which keep(slot) holds, in slot order, and returns the number of slots looked at.
+  // k and which keep keeps (bit i of keep(first) for slot first + i), in slot order, and returns
+  // the number of slots looked at.
   // The box test is implied by the gate's and cheaper. Its outcome is unpredictable, so the rows
   // are filtered without branches into one short list first, and f runs over the list: a
   // mispredicted branch per slot cost more than the rest of the search. A row is read kStep slots
@@ -667,9 +669,7 @@ class MixtureReducer {
       std::size_t first = begin;
       do {
         const std::size_t left = std::min(end - first, kStep);  // 0 for an empty row
-        unsigned keep_bits = 0;
-        for (std::size_t i = 0; i < kStep; ++i) keep_bits |= static_cast<unsigned>(keep(first + i)) << i;
-        const unsigned bits = test.inside(xs + first, ys + first) & keep_bits & ((1u << left) - 1u);
+        const unsigned bits = test.inside(xs + first, ys + first) & keep(first) & ((1u << left) - 1u);
         n += append_slots(kept + n, first, bits);
         if (n > kBlock) {  // rare: a crowded box
           for (std::size_t i = 0; i < n; ++i) f(kept[i]);
@@ -680,6 +680,37 @@ class MixtureReducer {
     });
     for (std::size_t i = 0; i < n; ++i) f(kept[i]);
     return looked_at;
+  }
+
+  // visit_box's keep masks for the kStep slots from `first`: bit i is set when slot first + i
+  // is not yet merged (unmerged_bits) or is lighter than rank r (lighter_bits). With SSE2 the
+  // four flags or ranks are compared at once.
+  unsigned unmerged_bits(std::size_t first) const {
+#if defined(__SSE2__)
+    std::int32_t flags;
+    static_assert(kStep == 4 && sizeof(flags) == kStep);
+    std::memcpy(&flags, used_.data() + first, sizeof(flags));
+    const __m128i zero = _mm_cmpeq_epi8(_mm_cvtsi32_si128(flags), _mm_setzero_si128());
+    return static_cast<unsigned>(_mm_movemask_epi8(zero)) & 0xfu;
+#else
+    unsigned bits = 0;
+    for (std::size_t i = 0; i < kStep; ++i) bits |= static_cast<unsigned>(used_[first + i] == 0) << i;
+    return bits;
+#endif
+  }
+  unsigned lighter_bits(std::size_t first, std::uint32_t r) const {
+#if defined(__SSE2__)
+    // An unsigned comparison as a signed one, both sides offset by 2^31.
+    const __m128i bias = _mm_set1_epi32(std::numeric_limits<std::int32_t>::min());
+    const __m128i ranks =
+        _mm_xor_si128(_mm_loadu_si128(reinterpret_cast<const __m128i*>(slot_rank_.data() + first)), bias);
+    const __m128i heavier_bound = _mm_xor_si128(_mm_set1_epi32(static_cast<std::int32_t>(r)), bias);
+    return static_cast<unsigned>(_mm_movemask_ps(_mm_castsi128_ps(_mm_cmpgt_epi32(ranks, heavier_bound))));
+#else
+    unsigned bits = 0;
+    for (std::size_t i = 0; i < kStep; ++i) bits |= static_cast<unsigned>(slot_rank_[first + i] > r) << i;
+    return bits;
+#endif
   }
 
   // The box test of one step: bit i of inside(x, y) is set when (x[i], y[i]) lies in the box
