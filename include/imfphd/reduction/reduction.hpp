@@ -386,13 +386,16 @@ class MixtureReducer {
       gate.reset();  // formed only when the box holds an unmerged component besides the head
       std::size_t admitted = 0;
       const auto unmerged = [this](std::size_t step) { return unmerged_bits(step); };
-      visit_box(k, U, axis0, axis1, unmerged, [&](std::size_t k2) {
+      visit_box(k, U, axis0, axis1, unmerged, [&](const std::uint32_t* slots, std::size_t n) {
         if (!gate) gate.emplace(slot_mean(k), slot_cov(k), U);
-        // Whether the gate admits is a coin toss, so it is recorded without a branch.
-        const bool admit = gate->admits_mean(slot_mean(k2));
-        used_[k2] |= static_cast<unsigned char>(admit);
-        admitted_slots_[admitted] = std::uint64_t{slot_rank_[k2]} << 32 | k2;
-        admitted += admit;
+        for (std::size_t i = 0; i < n; ++i) {
+          const std::uint32_t k2 = slots[i];
+          // Whether the gate admits is a coin toss, so it is recorded without a branch.
+          const bool admit = gate->admits_mean(slot_mean(k2));
+          used_[k2] |= static_cast<unsigned char>(admit);
+          admitted_slots_[admitted] = std::uint64_t{slot_rank_[k2]} << 32 | k2;
+          admitted += admit;
+        }
       });
       // Sorted by rank, the high half; the slot, the low half, gives the index from the grid's
       // items, which lie near the box (order_ by rank would be a far read per member).
@@ -595,10 +598,16 @@ class MixtureReducer {
         const std::size_t before = part.size();
         gate.reset();  // formed only for a component with a lighter candidate in its box
         const auto lighter = [this, r](std::size_t step) { return lighter_bits(step, r); };
-        visited += visit_box(k, U, axis0, axis1, lighter, [&](std::size_t k2) {
-          const std::uint32_t r2 = slot_rank_[k2];
+        visited += visit_box(k, U, axis0, axis1, lighter, [&](const std::uint32_t* slots, std::size_t n) {
           if (!gate) gate.emplace(slot_mean(k), slot_cov(k), U);
-          if (gate->admits_mean(slot_mean(k2))) part.push_back(r2);
+          // Room for all, then each rank written and kept without a branch (admission is a coin toss).
+          std::size_t end = part.size();
+          part.resize(end + n);
+          for (std::size_t i = 0; i < n; ++i) {
+            part[end] = slot_rank_[slots[i]];
+            end += static_cast<std::size_t>(gate->admits_mean(slot_mean(slots[i])));
+          }
+          part.resize(end);
         });
         std::sort(part.begin() + static_cast<std::ptrdiff_t>(before), part.end());
         admitted_count_[k] = static_cast<std::uint32_t>(part.size() - before);
@@ -641,28 +650,40 @@ class MixtureReducer {
     return b;
   }
 
-  // Calls f(slot) for every component whose axis coordinates lie in the box of the head in slot
-  // k and which keep keeps (bit i of keep(first) for slot first + i), in slot order, and returns
-  // the number of slots looked at.
-  // The box test is implied by the gate's and cheaper. Its outcome is unpredictable, so the rows
-  // are filtered without branches into one short list first, and f runs over the list: a
-  // mispredicted branch per slot cost more than the rest of the search. A row is read kStep slots
-  // at a time, those past its end masked off (the slot arrays are padded by kStep), so that a
-  // short row, the common case, is one pass of a loop whose exit is predicted; an empty row too. The
-  // coordinates are read from their own arrays, two doubles per slot, where the slots' means would bring in
-  // four. With SSE2 (every x86-64) a step tests its four slots two at a time and appends the
-  // slots that pass with one store: 5 % of a 2,500-tile reduction.
+  // Calls f(slots, n) with blocks of the components whose means lie in the box of the head in
+  // slot k on every state axis and which keep keeps (bit i of keep(first) for slot first + i),
+  // in slot order, and returns the number of slots looked at.
+  // The box test is implied by the gate's and cheaper. Its outcome is unpredictable, so it is
+  // made without branches, in two stages. First the rows of grid cells are filtered on the
+  // indexed axes into one short list: a row is read kStep slots at a time, those past its end
+  // masked off (the slot arrays are padded by kStep), so that a short row, the common case, is
+  // one pass of a loop whose exit is predicted; an empty row too. The coordinates are read from
+  // their own arrays, two doubles per slot, where the slots' means would bring in four. With SSE2
+  // (every x86-64) a step tests its four slots two at a time and appends the slots that pass with
+  // one store. Then the list is cut to the slots inside the box on the other axes too (the
+  // velocities, in the paper's model): at 2,500 tiles that rules out more than half of the gate
+  // tests the indexed axes leave.
   static constexpr std::size_t kStep = 4;
   template <class Keep, class F>
   std::size_t visit_box(std::size_t k, double U, int axis0, int axis1, Keep&& keep, F&& f) const {
     const Box b = box_of(k, U, axis0, axis1);
     // With one axis every slot's second coordinate is 0, and an infinite half-width admits it.
     const BoxTest test(b.c0, b.h0, b.c1, axis1 >= 0 ? b.h1 : std::numeric_limits<double>::infinity());
+    const AxisBox all_axes(slot_mean(k), slot_cov(k), U);
     const double* xs = slot_x_.data();
     const double* ys = slot_y_.data();
     constexpr std::size_t kBlock = 64;
     std::uint32_t kept[kBlock + kStep];
     std::size_t n = 0, looked_at = 0;
+    const auto flush = [&] {
+      std::size_t inside = 0;
+      for (std::size_t i = 0; i < n; ++i) {
+        kept[inside] = kept[i];
+        inside += static_cast<std::size_t>(all_axes.contains(slot_mean(kept[i])));
+      }
+      if (inside > 0) f(static_cast<const std::uint32_t*>(kept), inside);
+      n = 0;
+    };
     grid_.for_each_row(b.cells, [&](std::size_t begin, std::size_t end) {
       looked_at += end - begin;
       // At least one step, even for an empty row: rows of 0 to kStep slots then take the same path.
@@ -671,16 +692,43 @@ class MixtureReducer {
         const std::size_t left = std::min(end - first, kStep);  // 0 for an empty row
         const unsigned bits = test.inside(xs + first, ys + first) & keep(first) & ((1u << left) - 1u);
         n += append_slots(kept + n, first, bits);
-        if (n > kBlock) {  // rare: a crowded box
-          for (std::size_t i = 0; i < n; ++i) f(kept[i]);
-          n = 0;
-        }
+        if (n > kBlock) flush();  // rare: a crowded box
         first += kStep;
       } while (first < end);
     });
-    for (std::size_t i = 0; i < n; ++i) f(kept[i]);
+    flush();
     return looked_at;
   }
+
+  // The box of half-widths sqrt(U P_aa) on every state axis a around a head's mean m: a mean x
+  // outside it, (x - m)_a^2 > U P_aa on some axis, cannot pass the head's gate, since
+  // d' P^-1 d >= d_a^2 / P_aa. Compared squared, so no root is taken, with the bound widened by
+  // the same relative 1e-6 as the indexed axes' half-widths. A bound that is NaN admits all (the
+  // head's gate then admits nothing: its covariance is not positive definite).
+  class AxisBox {
+   public:
+    template <class Mean, class Covariance>
+    AxisBox(const Mean& m, const Covariance& P, double U) : m_(m), bound_(m.size()) {
+      constexpr double kWiden = (1.0 + 1e-6) * (1.0 + 1e-6);
+      for (Eigen::Index a = 0; a < size(); ++a) {
+        const double bound = U * P(a, a) * kWiden;
+        bound_[a] = bound >= 0.0 ? bound : std::numeric_limits<double>::infinity();
+      }
+    }
+    template <class Mean>
+    bool contains(const Mean& x) const {
+      bool inside = true;
+      for (Eigen::Index a = 0; a < size(); ++a) {
+        const double d = x[a] - m_[a];
+        inside &= d * d <= bound_[a];
+      }
+      return inside;
+    }
+
+   private:
+    Eigen::Index size() const { return NX == Eigen::Dynamic ? m_.size() : NX; }
+    StateVector<NX> m_, bound_;
+  };
 
   // visit_box's keep masks for the kStep slots from `first`: bit i is set when slot first + i
   // is not yet merged (unmerged_bits) or is lighter than rank r (lighter_bits). With SSE2 the
