@@ -373,6 +373,7 @@ class MixtureReducer {
     members_.clear();
     head_begin_.clear();
     head_slot_.clear();
+    head_w_.clear();
     for (auto& staged : staged_) staged.valid = false;
     std::optional<MergeGate<NX>> gate;
     // A small mixture's slots stay in the cache, where fetching ahead only costs its box lookups.
@@ -404,7 +405,12 @@ class MixtureReducer {
       head_begin_.push_back(members_.size());
       head_slot_.push_back(static_cast<std::uint32_t>(k));
       members_.push_back(j);
-      for (std::size_t i = 0; i < admitted; ++i) members_.push_back(items[admitted_slots_[i] & 0xffffffffu]);
+      double w = order_[a].w;
+      for (std::size_t i = 0; i < admitted; ++i) {
+        members_.push_back(items[admitted_slots_[i] & 0xffffffffu]);
+        w += order_[admitted_slots_[i] >> 32].w;
+      }
+      head_w_.push_back(w);
     }
     head_begin_.push_back(members_.size());
     emit_heads(in, out, 1);
@@ -413,35 +419,64 @@ class MixtureReducer {
   // The merged component of every head, in head order: head h's members are the indices
   // members_[head_begin_[h] .. head_begin_[h + 1]), the head first, then in weight order. They
   // lie scattered in memory, so a later head's are fetched ahead.
+  //
+  // When reduce() will keep every head, or (place_up_to_ > 0) its J_max heaviest, each kept head
+  // goes straight to its place in the spatial order, rescaled as cap() would, and the others are
+  // not merged at all. The heads' weights come from head_w_, summed in the members' order, as
+  // merge_members sums them: the same values, so the same heads are kept.
   void emit_heads(std::vector<Component>& in, std::vector<Component>& out, std::size_t threads) {
     const std::size_t H = head_begin_.size() - 1;
-    resize_for_overwrite(out, H);
-    // When reduce() will keep every head, each goes straight to its place in the spatial order.
-    placed_ = H <= place_up_to_;
-    if (placed_) {
+    placed_ = place_up_to_ > 0;
+    scale_ = 1.0;
+    std::size_t kept = H;
+    if (placed_ && H <= place_up_to_) {
       heads_in_slot_order(H, [](std::size_t h) { return static_cast<std::uint32_t>(h); });
-      resize_for_overwrite(place_of_head_, H);
-      for (std::size_t q = 0; q < H; ++q) place_of_head_[spatial_order_[q]] = static_cast<std::uint32_t>(q);
+    } else if (placed_) {
+      kept = place_up_to_;
+      double before = 0.0;
+      rank_weights(
+          H, [&](std::size_t h) { return head_w_[h]; }, kept, threads, &before);
+      double after = 0.0;
+      for (std::size_t a = 0; a < kept; ++a) after += order_[a].w;
+      scale_ = after > 0.0 ? before / after : 1.0;
+      heads_in_slot_order(kept, [&](std::size_t a) { return order_[a].index; });
     }
+    resize_for_overwrite(out, kept);
     parallel_chunks(
-        H, chunk_plan(H, threads, kMinPerChunk),
+        kept, chunk_plan(kept, threads, kMinPerChunk),
         [&](std::size_t, std::size_t first, std::size_t last) { emit_head_range(in, out, first, last); });
   }
 
-  // Heads first..last-1 of head_begin_ and members_ into out[first..last).
+  // out[first..last): the merged components of heads first..last-1 (of head_begin_ and members_),
+  // or, when placed_, of the heads spatial_order_[first..last), rescaled by scale_. Written in
+  // order either way: in the spatial order the members of neighbouring heads lie near each other.
   void emit_head_range(std::vector<Component>& in, std::vector<Component>& out, std::size_t first,
                        std::size_t last) const {
     const bool fetch_ahead = in.size() >= kFetchAheadFrom;  // a small mixture is in the cache
-    for (std::size_t h = first; h < last; ++h) {
-      if (fetch_ahead && h + kPrefetchAhead < last)
-        for (std::size_t p = head_begin_[h + kPrefetchAhead]; p < head_begin_[h + kPrefetchAhead + 1]; ++p)
-          prefetch(in[members_[p]]);
+    const auto head = [&](std::size_t q) { return placed_ ? spatial_order_[q] : q; };
+    for (std::size_t q = first; q < last; ++q) {
+#if defined(__GNUC__) || defined(__clang__)
+      // In the spatial order the heads' entries in head_begin_ and members_ lie anywhere too, so
+      // they are fetched in stages ahead of the components.
+      if (fetch_ahead && placed_) {
+        if (q + 3 * kPrefetchAhead < last)
+          __builtin_prefetch(head_begin_.data() + spatial_order_[q + 3 * kPrefetchAhead]);
+        if (q + 2 * kPrefetchAhead < last)
+          __builtin_prefetch(members_.data() + head_begin_[spatial_order_[q + 2 * kPrefetchAhead]]);
+      }
+#endif
+      if (fetch_ahead && q + kPrefetchAhead < last) {
+        const std::size_t ahead = head(q + kPrefetchAhead);
+        for (std::size_t p = head_begin_[ahead]; p < head_begin_[ahead + 1]; ++p) prefetch(in[members_[p]]);
+      }
+      const std::size_t h = head(q);
       const std::size_t b = head_begin_[h], e = head_begin_[h + 1];
-      Component& o = out[placed_ ? place_of_head_[h] : h];
+      Component& o = out[q];
       if (e - b == 1)
         o = std::move(in[members_[b]]);  // a lone head is its own merge, without round-off
       else
         o = merge_members(in, std::span<const std::uint32_t>(members_.data() + b, e - b));
+      o.w *= scale_;
     }
   }
 
@@ -469,10 +504,12 @@ class MixtureReducer {
     resize_for_overwrite(members_, J);
     resize_for_overwrite(head_begin_, J + 1);
     resize_for_overwrite(head_slot_, J);
+    resize_for_overwrite(head_w_, J);
     if (threads <= 1) {
       const std::size_t H = choose_heads([](std::size_t) {});
       head_begin_.resize(H + 1);
       head_slot_.resize(H);
+      head_w_.resize(H);
       emit_heads(in, out, 1);
       return;
     }
@@ -515,6 +552,7 @@ class MixtureReducer {
     out.resize(H);
     head_begin_.resize(H + 1);
     head_slot_.resize(H);
+    head_w_.resize(H);
   }
 
   // Pass 2: the greedy choice of heads and members, written to head_begin_ and members_ (sized
@@ -551,14 +589,16 @@ class MixtureReducer {
       const std::size_t k = slot_of_rank_[a];
       head_slot_[h] = static_cast<std::uint32_t>(k);
       completed(h);
-      ++h;
       members_[n++] = order_[a].index;
+      double w = order_[a].w;
       for (std::size_t p = admitted_begin_[k]; p < admitted_begin_[k + 1]; ++p) {
         const std::uint32_t r = admitted_[p];
         if (used_[r]) continue;
         used_[r] = 1;
         members_[n++] = order_[r].index;
+        w += order_[r].w;
       }
+      head_w_[h++] = w;
     }
     head_begin_[h] = n;
     return h;
@@ -966,14 +1006,22 @@ class MixtureReducer {
   void rank_by_weight(
       const std::vector<Component>& components, std::size_t count, std::size_t threads,
       double* total = nullptr, Beside&& beside = [] {}) {
-    const std::size_t n = components.size();
+    rank_weights(
+        components.size(), [&](std::size_t i) { return components[i].w; }, count, threads, total,
+        std::forward<Beside>(beside));
+  }
+  // rank_by_weight over n weights weight(0) .. weight(n - 1).
+  template <class Weight, class Beside = void (*)()>
+  void rank_weights(
+      std::size_t n, Weight&& weight, std::size_t count, std::size_t threads, double* total = nullptr,
+      Beside&& beside = [] {}) {
     order_.resize(n);
     const ChunkPlan plan = chunk_plan(n, threads, kMinPerChunk);
     std::atomic<bool> any_nan{false};
     parallel_chunks(n, plan, [&](std::size_t, std::size_t first, std::size_t last) {
       bool nan = false;
       for (std::size_t i = first; i < last; ++i) {
-        const double w = components[i].w;
+        const double w = weight(i);
         nan = nan || w != w;
         order_[i] = {w == w ? w : -std::numeric_limits<double>::infinity(), static_cast<std::uint32_t>(i)};
       }
@@ -1011,7 +1059,9 @@ class MixtureReducer {
   std::vector<unsigned char> used_;
   GridIndex grid_;
   // Per head (head order): its slot in grid_. Valid after a merge with with_slots_.
-  std::vector<std::uint32_t> head_slot_, head_at_slot_, spatial_order_, slot_of_index_, place_of_head_;
+  std::vector<std::uint32_t> head_slot_, head_at_slot_, spatial_order_, slot_of_index_;
+  std::vector<double> head_w_;  // per head (head order): the sum of its members' weights
+  double scale_ = 1.0;          // the cap's rescaling of the heads emit_heads keeps
   bool with_slots_ = false;
   // A merge of at most this many heads emits them in spatial order (placed_), not in head order:
   // reduce()'s J_max, as no cap follows; 0 for merge() called by itself.
