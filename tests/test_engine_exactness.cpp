@@ -165,5 +165,46 @@ TEST(EngineExactness, TiledWorldGivesTheSameComponentsOnAnyThreadCount) {
   }
 }
 
+// A copy carries the state (mixture, labels, the model's moments under a transition matrix) but
+// none of the scratch: copied mid-run, on one thread and on two, it must go on exactly as the
+// original does, and stepping the copy must leave the original alone.
+TEST(EngineExactness, CopyMidRunContinuesExactlyAsTheOriginal) {
+  const Scenario s = tile_scenario(paper_scenario(), 4);
+  const auto sim = simulate_run(s, 9, 0);
+  TrackingModel with_transition = s.model;
+  with_transition.imf.transition = Matrix{{0.9, 0.1}, {0.2, 0.8}};
+  for (const TrackingModel& m : {s.model, with_transition})
+    for (std::size_t threads : {1u, 2u}) {
+      GmModel<4, 2> model = GmModel<4, 2>::from(m);
+      model.threads = threads;
+      Engine original(model, GmUpdateRule::kImf);
+      const auto scan = [&](Engine& e, int k) {
+        e.predict();
+        e.update(columns(sim.measurements.at(k)));
+        e.reduce();
+      };
+      for (int k = 1; k <= 25; ++k) scan(original, k);
+      const std::vector<Engine::Component> at_copy = original.components();
+      Engine copy(original);
+      Engine assigned(model, GmUpdateRule::kMixture);
+      scan(assigned, 1);  // state of its own, which the assignment must replace
+      assigned = original;
+      expect_same(original, copy, 25);
+      EXPECT_EQ(copy.next_label(), original.next_label());
+      scan(copy, 26);
+      ASSERT_EQ(original.components().size(), at_copy.size());
+      for (std::size_t j = 0; j < at_copy.size(); ++j)
+        ASSERT_TRUE(original.components()[j].m == at_copy[j].m);
+      for (int k = 26; k <= 40; ++k) {
+        scan(original, k);
+        if (k > 26) scan(copy, k);
+        scan(assigned, k);
+        expect_same(original, copy, k);
+        expect_same(original, assigned, k);
+      }
+      EXPECT_GT(original.components().size(), 100u);
+    }
+}
+
 }  // namespace
 }  // namespace imfphd

@@ -69,6 +69,26 @@ class GmPhdEngine {
     for (const auto& n : model_.noise) log_delta_.push_back(std::log(n.delta));
   }
 
+  // A copy is the filter's state (model, mixture, labels) without the scratch buffers, which a
+  // scan rebuilds: copying them cost several times a paper scan, most of it in page faults.
+  GmPhdEngine(const GmPhdEngine& other)
+      : model_(other.model_),
+        rule_(other.rule_),
+        log_T_bound_(other.log_T_bound_),
+        log_delta_(other.log_delta_),
+        components_(other.components_),
+        next_label_(other.next_label_),
+        last_updated_size_(other.last_updated_size_),
+        reducer_(other.reducer_.settings()),
+        pruned_(other.pruned_) {}
+  GmPhdEngine& operator=(const GmPhdEngine& other) {
+    if (this != &other) *this = GmPhdEngine(other);
+    return *this;
+  }
+  GmPhdEngine(GmPhdEngine&&) noexcept = default;
+  GmPhdEngine& operator=(GmPhdEngine&&) noexcept = default;
+  ~GmPhdEngine() = default;
+
   const Model& model() const { return model_; }
   GmUpdateRule rule() const { return rule_; }
   // Handing out the mixture for change voids what update() vouched for (see pruned_).

@@ -187,6 +187,9 @@ class MixtureReducer {
                           std::size_t serial_passes_from = kDefaultSerialPassesFrom)
       : parallel_merge_from_(parallel_merge_from), serial_passes_from_(serial_passes_from) {}
 
+  // A reducer with the same thresholds and no scratch (the buffers only ever hold one call's work).
+  MixtureReducer settings() const { return MixtureReducer(parallel_merge_from_, serial_passes_from_); }
+
   // Greedy merge, heaviest first (ALGORITHMS.md section 2), consuming `in` (its contents are left
   // unspecified) and writing the merged components to `out` in head order, in place of what it held.
   //
