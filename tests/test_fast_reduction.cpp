@@ -76,6 +76,35 @@ TEST(FastReduction, BucketedMergeEqualsBruteForceMerge) {
   }
 }
 
+// The dynamic-size path (any model but 4 x 2) takes the same box searches, through run-time sizes.
+TEST(FastReduction, DynamicSizeBucketedMergeEqualsFixedSize) {
+  Rng rng(12);
+  const auto components = clustered(rng, 40, 25, true);
+  std::vector<GmComponent<Eigen::Dynamic>> dynamic;
+  for (const auto& c : components) {
+    GmComponent<Eigen::Dynamic> d;
+    d.w = c.w;
+    d.m = c.m;
+    d.P = c.P;
+    d.label = c.label;
+    for (const auto& mu : c.models) d.models.push_back({mu.theta, mu.m, mu.P});
+    dynamic.push_back(d);
+  }
+  const auto oracle = merge_brute_force(components, 4.0);
+  ASSERT_LT(oracle.size(), components.size() * 3 / 4);
+  // The head loop and the three passes, on one thread and two.
+  for (const auto& merged : {merge_bucketed(dynamic, 4.0, 0, 2), merge_bucketed(dynamic, 4.0, 0, 2, 1, 0, 0),
+                             merge_bucketed(dynamic, 4.0, 0, 2, 2, 0)}) {
+    ASSERT_EQ(merged.size(), oracle.size());
+    for (std::size_t j = 0; j < oracle.size(); ++j) {
+      ASSERT_EQ(merged[j].w, oracle[j].w) << j;
+      ASSERT_EQ(merged[j].label, oracle[j].label) << j;
+      ASSERT_TRUE(merged[j].m == oracle[j].m) << j;
+      ASSERT_TRUE(merged[j].P == oracle[j].P) << j;
+    }
+  }
+}
+
 TEST(FastReduction, BucketedMergeHandlesLargeThresholdAndEmptyInput) {
   Rng rng(8);
   const auto components = clustered(rng, 10, 10, false);

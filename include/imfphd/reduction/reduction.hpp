@@ -3,6 +3,7 @@
 // MixtureReducer keeps its scratch buffers between calls, so a filter reducing every scan does
 // not allocate once its buffers have grown to the scan's size.
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <cstdint>
@@ -747,30 +748,37 @@ class MixtureReducer {
   // outside it, (x - m)_a^2 > U P_aa on some axis, cannot pass the head's gate, since
   // d' P^-1 d >= d_a^2 / P_aa. Compared squared, so no root is taken, with the bound widened by
   // the same relative 1e-6 as the indexed axes' half-widths. A bound that is NaN admits all (the
-  // head's gate then admits nothing: its covariance is not positive definite).
+  // head's gate then admits nothing: its covariance is not positive definite). It refers to the
+  // head's slot and copies nothing, so a dynamic-size box does not allocate; the fixed sizes keep
+  // their bounds.
   class AxisBox {
    public:
-    template <class Mean, class Covariance>
-    AxisBox(const Mean& m, const Covariance& P, double U) : m_(m), bound_(m.size()) {
-      constexpr double kWiden = (1.0 + 1e-6) * (1.0 + 1e-6);
-      for (Eigen::Index a = 0; a < size(); ++a) {
-        const double bound = U * P(a, a) * kWiden;
-        bound_[a] = bound >= 0.0 ? bound : std::numeric_limits<double>::infinity();
-      }
+    AxisBox(Eigen::Map<const StateVector<NX>> m, Eigen::Map<const StateCovariance<NX>> P, double U)
+        : m_(m), P_(P), scale_(U * (1.0 + 1e-6) * (1.0 + 1e-6)) {
+      if constexpr (NX != Eigen::Dynamic)
+        for (int a = 0; a < NX; ++a) bound_[static_cast<std::size_t>(a)] = scale_ * P(a, a);
     }
     template <class Mean>
     bool contains(const Mean& x) const {
       bool inside = true;
-      for (Eigen::Index a = 0; a < size(); ++a) {
+      for (Eigen::Index a = 0; a < m_.size(); ++a) {
         const double d = x[a] - m_[a];
-        inside &= d * d <= bound_[a];
+        inside &= !(d * d > bound(a));  // a NaN bound admits
       }
       return inside;
     }
 
    private:
-    Eigen::Index size() const { return NX == Eigen::Dynamic ? m_.size() : NX; }
-    StateVector<NX> m_, bound_;
+    double bound(Eigen::Index a) const {
+      if constexpr (NX != Eigen::Dynamic)
+        return bound_[static_cast<std::size_t>(a)];
+      else
+        return scale_ * P_(a, a);
+    }
+    Eigen::Map<const StateVector<NX>> m_;
+    Eigen::Map<const StateCovariance<NX>> P_;
+    double scale_;
+    std::array<double, NX == Eigen::Dynamic ? 1 : NX> bound_{};
   };
 
   // visit_box's keep masks for the kStep slots from `first`: bit i is set when slot first + i
