@@ -211,6 +211,21 @@ TEST(MixtureFit, RecoversSmallVarianceWithinLargeSpread) {
   EXPECT_NEAR(fit.mixture.components[0].covariance(0, 0), 0.01, 0.001);
 }
 
+// The floor is per axis: a range of spread 1e3 beside a bearing of spread 1e-3 (variances 1e6 and
+// 1e-6) fits each as it is; a floor from the mean variance would add 5e-4 to the bearing's.
+TEST(MixtureFit, AxesInDifferentUnitsKeepTheirOwnSpread) {
+  Matrix R = Matrix::Zero(2, 2);
+  R.diagonal() << 1e6, 1e-6;
+  const Matrix samples = draw(GaussianMixture::single(Vector::Zero(2), R), 5000, 17);
+  const MixtureFit fit = fit_mixture(samples, with_components(1));
+  // One component's fit is the sample covariance, plus the floor: 1e-9 of each axis's own variance.
+  const Matrix centred = samples.rowwise() - samples.colwise().mean();
+  const Matrix S = centred.transpose() * centred / static_cast<double>(samples.rows());
+  for (Eigen::Index a = 0; a < 2; ++a)
+    EXPECT_NEAR(fit.mixture.components[0].covariance(a, a), S(a, a), 1e-8 * S(a, a)) << "axis " << a;
+  EXPECT_NEAR(S(1, 1), 1e-6, 0.1e-6);
+}
+
 TEST(MixtureFit, DegenerateSamplesGiveValidMixtures) {
   // Three distinct values, four components asked for: some component has no support of its own.
   Matrix samples(30, 1);
@@ -245,8 +260,13 @@ TEST(MixtureFit, RejectsBadInput) {
 
   EXPECT_THROW(fit_mixture(Matrix(100, 0), options), InvalidArgument);  // d = 0
   EXPECT_THROW(fit_mixture(Matrix(0, 2), options), InvalidArgument);    // N = 0
-  // 4 components in 2-D need at least 12 samples; 2 components need 6.
-  EXPECT_THROW(fit_mixture(samples.topRows(11), options), InvalidArgument);
+  // A fixed L of 2 in 2-D needs at least 6 samples; BIC tries only the L the samples support
+  // (11 samples: L <= 3), and even L = 1 needs d + 1 = 3.
+  const MixtureFit eleven = fit_mixture(samples.topRows(11), options);
+  ASSERT_EQ(eleven.bic_by_components.size(), 3u);
+  EXPECT_EQ(eleven.bic_by_components.back().first, 3u);
+  EXPECT_THROW(fit_mixture(samples.topRows(2), options), InvalidArgument);
+  EXPECT_NO_THROW(fit_mixture(samples.topRows(3), options));
   EXPECT_NO_THROW(fit_mixture(samples.topRows(6), with_components(2)));
   EXPECT_THROW(fit_mixture(samples.topRows(5), with_components(2)), InvalidArgument);
 
@@ -266,6 +286,54 @@ TEST(MixtureFit, RejectsBadInput) {
   bad = options;
   bad.max_iterations = 0;
   EXPECT_THROW(fit_mixture(samples, bad), InvalidArgument);
+}
+
+// The fit is equivariant under scaling: samples 2^500 times larger and 2^500 times smaller than
+// the same draw (sums of their squares overflow and underflow double) give the same weights, and
+// means and covariances 2^1000 and 2^2000 apart, exactly.
+TEST(MixtureFit, ExtremeMagnitudesAreFittedAsTheSameShape) {
+  const Matrix samples = draw(paper_noise(), 2000, 9);
+  const MixtureFit large = fit_mixture(samples * std::ldexp(1.0, 500), with_components(2));
+  const MixtureFit small = fit_mixture(samples * std::ldexp(1.0, -500), with_components(2));
+  ASSERT_NO_THROW(large.mixture.validate());
+  ASSERT_NO_THROW(small.mixture.validate());
+  ASSERT_EQ(large.mixture.size(), 2u);
+  ASSERT_EQ(small.mixture.size(), 2u);
+  for (std::size_t l = 0; l < 2; ++l) {
+    const auto& a = large.mixture.components[l];
+    const auto& b = small.mixture.components[l];
+    EXPECT_EQ(a.weight, b.weight);
+    EXPECT_EQ(a.mean, b.mean * std::ldexp(1.0, 1000));
+    EXPECT_EQ(a.covariance, b.covariance * std::ldexp(1.0, 1000) * std::ldexp(1.0, 1000));
+  }
+  // Each sample's log-density differs by d log 2^1000 between the two.
+  const double shift = 2000.0 * 2.0 * 1000.0 * std::log(2.0);
+  EXPECT_NEAR(small.log_likelihood - large.log_likelihood, shift, 1e-9 * shift);
+  // And the shape is the paper's: 0.7 of the weight on the narrow component.
+  EXPECT_NEAR(large.mixture.components[0].weight, 0.7, 0.03);
+  const double narrow = large.mixture.components[0].covariance(0, 0) * std::ldexp(1.0, -1000);
+  EXPECT_NEAR(narrow, 0.01, 0.002);
+  // Its log-likelihood is the data's under the fitted mixture, at the large scale too.
+  const double ll = sample_log_likelihood(large.mixture, samples * std::ldexp(1.0, 500));
+  EXPECT_NEAR(large.log_likelihood, ll, 1e-8 * std::abs(ll));
+}
+
+TEST(MixtureFit, SamplesWhoseCovarianceOverflowsAreAClearError) {
+  Matrix samples(4, 1);
+  samples << 1e200, 2e200, 3e200, 5e200;
+  try {
+    fit_mixture(samples, with_components(1));
+    FAIL() << "expected InvalidArgument";
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("too large"), std::string::npos) << e.what();
+  }
+  // Just inside double: the variance of samples near 1e150 is about 1e300.
+  samples << 1e150, 2e150, 3e150, 5e150;
+  const MixtureFit fit = fit_mixture(samples, with_components(1));
+  ASSERT_NO_THROW(fit.mixture.validate());
+  EXPECT_NEAR(fit.mixture.components[0].mean[0], 2.75e150, 1e140);
+  EXPECT_NEAR(fit.mixture.components[0].covariance(0, 0), 2.1875e300, 1e292);  // plus the 1e-9 floor
+  EXPECT_TRUE(std::isfinite(fit.log_likelihood));
 }
 
 TEST(MixtureFit, ErrorMessagesNameTheProblem) {

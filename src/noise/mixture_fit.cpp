@@ -24,8 +24,8 @@ struct FitData {
   Matrix X;
   Eigen::Index d = 0;
   Eigen::Index N = 0;
-  double floor = 0.0;  // absolute: covariance_floor * s2
-  Matrix spread;       // overall covariance (second moment about 0 under zero_mean), floored
+  Vector floor;   // per axis, absolute: covariance_floor times the axis's variance
+  Matrix spread;  // overall covariance (second moment about 0 under zero_mean), floored
   bool zero_mean = false;
 };
 
@@ -51,14 +51,15 @@ struct Run {
   bool converged = false;
 };
 
-// Stores R (after symmetrising and adding floor * I) and its factor. R + floor * I is SPD in exact
+// Stores R (after symmetrising and adding diag(floor)) and its factor. R + diag(floor) is SPD in exact
 // arithmetic; the growing jitter only guards against round-off in extreme data.
-void set_covariance(Params& params, std::size_t l, Matrix R, double floor) {
+void set_covariance(Params& params, std::size_t l, Matrix R, const Vector& floor) {
   symmetrize(R);
   const Eigen::Index d = R.rows();
-  double jitter = floor;
+  double jitter = 1.0;
   for (int attempt = 0; attempt < 30; ++attempt, jitter *= 10.0) {
-    Matrix candidate = R + jitter * Matrix::Identity(d, d);
+    Matrix candidate = R;
+    candidate.diagonal() += jitter * floor;
     const Eigen::LLT<Matrix> llt(candidate);
     if (llt.info() == Eigen::Success) {
       const Matrix L = llt.matrixL();
@@ -177,6 +178,8 @@ bool m_step(const FitData& data, const Matrix& resp, Vector badness, Params& par
     set_covariance(params, l, data.spread, data.floor);
   }
   for (auto it = dropped.rbegin(); it != dropped.rend(); ++it) erase_component(params, *it);
+  if (params.size() == 0)  // the samples' support is too small for even one component
+    throw InvalidArgument("fit_mixture: every component lost its support (sum of responsibilities < d + 1)");
   double total = 0.0;
   for (const double w : params.delta) total += w;
   for (double& w : params.delta) w /= total;
@@ -254,7 +257,7 @@ void advance(const FitData& data, Run& run, std::size_t limit, double tolerance)
   }
 }
 
-void validate_input(const Matrix& samples, const MixtureFitOptions& options, std::size_t L_max) {
+void validate_input(const Matrix& samples, const MixtureFitOptions& options) {
   if (samples.cols() < 1)
     throw InvalidArgument("fit_mixture: samples must have at least one column (d >= 1)");
   for (Eigen::Index n = 0; n < samples.rows(); ++n)
@@ -270,12 +273,52 @@ void validate_input(const Matrix& samples, const MixtureFitOptions& options, std
     throw InvalidArgument("fit_mixture: tolerance must be finite and >= 0");
   if (!(options.covariance_floor > 0.0 && std::isfinite(options.covariance_floor)))
     throw InvalidArgument("fit_mixture: covariance_floor must be finite and > 0");
+}
+
+// The largest L tried: the fixed L, or max_components cut to what the samples can support (BIC then
+// chooses among those). Throws when even that L has fewer than L (d + 1) samples.
+std::size_t largest_components(const Matrix& samples, const MixtureFitOptions& options) {
   const auto d = static_cast<std::size_t>(samples.cols());
   const auto N = static_cast<std::size_t>(samples.rows());
+  const std::size_t L_max = options.components
+                                ? *options.components
+                                : std::max<std::size_t>(1, std::min(options.max_components, N / (d + 1)));
   if (N < L_max * (d + 1))
     throw InvalidArgument("fit_mixture: " + std::to_string(N) + " samples are too few for L = " +
                           std::to_string(L_max) + " components in d = " + std::to_string(d) +
                           " (need at least L (d + 1) = " + std::to_string(L_max * (d + 1)) + ")");
+  return L_max;
+}
+
+// EM's sums of squares overflow for samples beyond about 1e154 and underflow below about 1e-154. The
+// fit is equivariant under scaling, so samples outside [2^-100, 2^100] in magnitude are fitted at a
+// power-of-two scale (exact in floating point) and the result is scaled back. Returns the exponent e
+// of the samples' scale 2^e; the fit sees the samples times 2^-e.
+int scale_exponent(const Matrix& samples) {
+  const double peak = samples.size() > 0 ? samples.cwiseAbs().maxCoeff() : 0.0;
+  if (!(peak > 0.0) || (peak <= 0x1p100 && peak >= 0x1p-100)) return 0;
+  int exponent = 0;
+  std::frexp(peak, &exponent);
+  return exponent;
+}
+
+// The fit of samples scaled by 2^-e, back at the samples' scale: means times 2^e, covariances times
+// 2^2e, and each log-density lower by d e log 2. Throws when a covariance is then beyond double.
+void scale_back(MixtureFit& fit, int exponent, Eigen::Index N, Eigen::Index d) {
+  if (exponent == 0) return;
+  for (auto& c : fit.mixture.components) {
+    c.mean *= std::ldexp(1.0, exponent);
+    c.covariance *= std::ldexp(1.0, 2 * exponent);
+    if (!c.mean.allFinite() || !c.covariance.allFinite())
+      throw InvalidArgument(
+          "fit_mixture: the samples' spread is too large: a fitted covariance exceeds the "
+          "largest double (samples of magnitude 2^" +
+          std::to_string(exponent) + ")");
+  }
+  const double shift = static_cast<double>(N * d * exponent) * std::log(2.0);
+  fit.log_likelihood -= shift;
+  fit.bic += 2.0 * shift;
+  for (auto& [L, bic] : fit.bic_by_components) bic += 2.0 * shift;
 }
 
 GaussianMixture to_mixture(const Params& params) {
@@ -295,19 +338,26 @@ std::size_t mixture_parameter_count(std::size_t L, std::size_t d, bool zero_mean
 
 MixtureFit fit_mixture(const Matrix& samples, const MixtureFitOptions& options) {
   const std::size_t L_min = options.components.value_or(1);
-  const std::size_t L_max = options.components.value_or(options.max_components);
-  validate_input(samples, options, L_max);
+  validate_input(samples, options);
+  const std::size_t L_max = largest_components(samples, options);
+  const int exponent = scale_exponent(samples);
 
   FitData data;
-  data.X = samples;
+  data.X = exponent == 0 ? samples : Matrix(samples * std::ldexp(1.0, -exponent));
   data.N = data.X.rows();
   data.d = data.X.cols();
   data.zero_mean = options.zero_mean;
   const double N = static_cast<double>(data.N);
   const Matrix centred = data.X.rowwise() - data.X.colwise().mean();
   const Matrix covariance = centred.transpose() * centred / N;
+  // Per axis, so that an axis with a small spread (a bearing beside a range, say) is not swamped by
+  // the others'; an axis without spread takes the mean variance of the others (or 1).
   const double s2 = covariance.trace() / static_cast<double>(data.d);
-  data.floor = options.covariance_floor * (s2 > 0.0 ? s2 : 1.0);
+  data.floor.resize(data.d);
+  for (Eigen::Index a = 0; a < data.d; ++a) {
+    const double v = covariance(a, a);
+    data.floor[a] = options.covariance_floor * (v > 0.0 ? v : (s2 > 0.0 ? s2 : 1.0));
+  }
   data.spread = options.zero_mean ? Matrix(data.X.transpose() * data.X / N) : covariance;
 
   MixtureFit best;
@@ -339,6 +389,7 @@ MixtureFit fit_mixture(const Matrix& samples, const MixtureFitOptions& options) 
       best.converged = winner.converged;
     }
   }
+  scale_back(best, exponent, data.N, data.d);
   return best;
 }
 

@@ -22,9 +22,10 @@ struct MixtureFitOptions {
   std::size_t max_iterations = 500;       // M-steps per run
   // Converged when |logL_t - logL_{t-1}| <= tolerance * max(1, |logL_t|).
   double tolerance = 1e-8;
-  // Relative: floor * s2 * I is added to every R_l, where s2 = trace(sample covariance) / d is the
-  // data's mean per-axis variance (s2 = 1 when the data have no spread). Relative keeps the fit
-  // independent of units; with s2 ~ 30 the default adds 3e-8, far below a 0.01-variance component.
+  // Relative, per axis: floor * v_a is added to R_l's diagonal entry a, where v_a is the samples'
+  // variance on axis a (an axis without spread takes the mean variance of all, or 1). Relative and
+  // per axis keeps the fit independent of each axis's units; with v_a ~ 30 the default adds 3e-8,
+  // far below a 0.01-variance component.
   double covariance_floor = 1e-9;
 };
 
@@ -38,10 +39,12 @@ struct MixtureFit {
 };
 
 // Fits a Gaussian mixture to `samples` (N x d, one row per sample). Deterministic for a given seed.
-// Throws InvalidArgument on d = 0, non-finite samples, N < L (d + 1) for the largest L tried, or bad
-// options. Components that lose their support (sum of responsibilities < d + 1) are re-seeded at
-// the worst-explained sample, and dropped if they collapse again, so the result may have fewer
-// components than asked for; it always passes GaussianMixture::validate().
+// When BIC chooses, L runs from 1 to max_components or to N / (d + 1), whichever is smaller. Any
+// finite samples can be fitted: extreme magnitudes are fitted at an exact power-of-two scale.
+// Throws InvalidArgument on d = 0, non-finite samples, N < L (d + 1) for a fixed L or for L = 1,
+// a fitted covariance beyond the largest double, or bad options. Components that lose their support (sum of
+// responsibilities < d + 1) are re-seeded at the worst-explained sample, and dropped if they collapse again,
+// so the result may have fewer components than asked for; it always passes GaussianMixture::validate().
 MixtureFit fit_mixture(const Matrix& samples, const MixtureFitOptions& options);
 
 // BIC's free-parameter count p for L components of dimension d.
