@@ -184,5 +184,28 @@ TEST(Gospa, RejectsInvalidArguments) {
   EXPECT_THROW(gospa(X, Matrix::Zero(3, 2), 10.0, 1.0), InvalidArgument);
 }
 
+// The parts are p-th powers, so they exist only while c^p does: 20^236 is about 1e307, 20^237
+// beyond double. Up to there the distance matches the definition, computed in units of c.
+TEST(Gospa, LargeOrdersWorkUpToWhereThePartsOverflow) {
+  Matrix X(2, 2), Y(2, 1);
+  X << 0, 100, 0, 0;
+  Y << 10, 0;
+  for (const double p : {1.0, 2.0, 50.0, 236.0}) {
+    const GospaResult r = gospa(X, Y, 20.0, p);
+    // One pair 10 apart and one missed target: (10^p + 20^p / 2)^(1/p).
+    const double expected = 20.0 * std::pow(std::pow(0.5, p) + 0.5, 1.0 / p);
+    EXPECT_NEAR(r.distance, expected, 1e-9 * expected) << "p=" << p;
+    EXPECT_NEAR(r.distance, brute_force_gospa(X, Y, 20.0, p), 1e-9 * expected) << "p=" << p;
+    EXPECT_TRUE(std::isfinite(r.localisation + r.missed + r.false_targets)) << "p=" << p;
+    EXPECT_EQ(r.missed_count, 1);
+  }
+  try {
+    gospa(X, Y, 20.0, 237.0);
+    FAIL() << "expected InvalidArgument";
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("c^p"), std::string::npos) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace imfphd

@@ -175,6 +175,24 @@ TEST(Ospa, CutoffCapsEachPairDistance) {
   EXPECT_EQ(r.cardinality, 0.0);
 }
 
+// c^p overflows double for c = 20 and p >= 237, but OSPA is computed in units of c and stays finite
+// for any p. One pair 10 apart: 10; one more estimate: c ((1/2)^p + 1) / 2)^(1/p). (Beyond p = 1074,
+// (1/2)^p underflows to 0, and the pair counts as 0: see ospa.hpp.)
+TEST(Ospa, OrdersWhosePowerOfTheCutOffOverflowsStayFinite) {
+  Matrix X(2, 1), Y(2, 2);
+  X << 0, 0;
+  Y << 10, 500, 0, 0;
+  for (const double p : {1.0, 236.0, 237.0, 500.0, 1000.0}) {
+    const OspaResult one = ospa(X, Y.leftCols(1), 20.0, p);
+    EXPECT_NEAR(one.distance, 10.0, 1e-9) << "p=" << p;
+    EXPECT_NEAR(one.localisation, 10.0, 1e-9) << "p=" << p;
+    const OspaResult two = ospa(X, Y, 20.0, p);
+    const double expected = 20.0 * std::pow((std::pow(0.5, p) + 1.0) / 2.0, 1.0 / p);
+    EXPECT_NEAR(two.distance, expected, 1e-9) << "p=" << p;
+    EXPECT_NEAR(two.cardinality, 20.0 * std::pow(0.5, 1.0 / p), 1e-9) << "p=" << p;
+  }
+}
+
 TEST(Ospa, RejectsInvalidArguments) {
   const Matrix X = Matrix::Zero(2, 2);
   EXPECT_THROW(ospa(X, X, 0.0, 1.0), InvalidArgument);

@@ -141,6 +141,20 @@ TEST(RunMetrics, RejectsMismatchedScanCountsAndBadParameters) {
   MetricParameters bad_c;
   bad_c.c = 0.0;
   EXPECT_THROW(evaluate_run(Truth{}, EstimateHistory{}, bad_c), InvalidArgument);
+  // c^p beyond double: refused up front, naming both, before any scan is scored.
+  MetricParameters huge_p;
+  huge_p.p = 300.0;
+  try {
+    validate(huge_p);
+    FAIL() << "expected InvalidArgument";
+  } catch (const InvalidArgument& e) {
+    const std::string message = e.what();
+    EXPECT_NE(message.find("c = 20"), std::string::npos) << message;
+    EXPECT_NE(message.find("p = 300"), std::string::npos) << message;
+  }
+  EXPECT_THROW(evaluate_run(Truth{}, EstimateHistory{}, huge_p), InvalidArgument);
+  huge_p.p = 236.0;
+  EXPECT_NO_THROW(validate(huge_p));
 }
 
 }  // namespace

@@ -150,8 +150,7 @@ FilterSummary summarise(const Entry& entry, std::size_t f, const std::vector<std
 ExperimentResult run_experiment(const Scenario& scenario, const ExperimentOptions& options) {
   if (options.runs == 0) throw InvalidArgument("the experiment needs at least one run");
   if (scenario.scans < 1) throw InvalidArgument("the scenario has no scans");
-  if (!(options.metrics.c > 0.0) || !(options.metrics.p >= 1.0))
-    throw InvalidArgument("metric parameters need c > 0 and p >= 1");
+  validate(options.metrics);
   scenario.validate();
   const std::vector<FilterKind> kinds = options.filters.empty() ? all_filter_kinds() : options.filters;
 

@@ -34,13 +34,15 @@ OspaResult ospa(const Matrix& X, const Matrix& Y, double c, double p) {
   OspaResult result;
   if (n == 0 && m == 0) return result;
 
-  const Matrix cost = D.unaryExpr([c, p](double d) { return std::pow(std::min(d, c), p); });
-  const double localisation_p_sum = solve_assignment(cost).cost;
+  // In units of c, every cost (min(d, c) / c)^p lies in [0, 1], so no p overflows them (c^p does
+  // for c = 20 and p >= 237); the root then returns to distance units.
+  const Matrix cost = D.unaryExpr([c, p](double d) { return std::pow(std::min(d, c) / c, p); });
+  const double localisation_sum = solve_assignment(cost).cost;
   const double max_nm = static_cast<double>(std::max(n, m));
-  const double cardinality_p_sum = std::pow(c, p) * static_cast<double>(std::abs(m - n));
-  result.localisation = std::pow(localisation_p_sum / max_nm, 1.0 / p);
-  result.cardinality = std::pow(cardinality_p_sum / max_nm, 1.0 / p);
-  result.distance = std::pow((localisation_p_sum + cardinality_p_sum) / max_nm, 1.0 / p);
+  const double cardinality_sum = static_cast<double>(std::abs(m - n));
+  result.localisation = c * std::pow(localisation_sum / max_nm, 1.0 / p);
+  result.cardinality = c * std::pow(cardinality_sum / max_nm, 1.0 / p);
+  result.distance = c * std::pow((localisation_sum + cardinality_sum) / max_nm, 1.0 / p);
   return result;
 }
 

@@ -73,18 +73,28 @@ ScanMetrics evaluate_scan(const Matrix& X, const Matrix& Y, const MetricParamete
   return s;
 }
 
+void validate(const MetricParameters& params) {
+  check_indices(params.position_indices);
+  if (!(params.c > 0.0) || !std::isfinite(params.c))
+    throw InvalidArgument("metrics: the cut-off c must be finite and > 0 (got " + format_number(params.c) +
+                          ")");
+  if (!(params.p >= 1.0) || !std::isfinite(params.p))
+    throw InvalidArgument("metrics: the order p must be finite and >= 1 (got " + format_number(params.p) +
+                          ")");
+  if (!std::isfinite(std::pow(params.c, params.p)))
+    throw InvalidArgument("metrics: c^p exceeds the largest double (c = " + format_number(params.c) +
+                          ", p = " + format_number(params.p) +
+                          "), and the GOSPA parts are p-th powers: choose a smaller c or p");
+}
+
 RunMetrics evaluate_run(const Truth& truth, const EstimateHistory& estimates,
                         const MetricParameters& params) {
   if (truth.scan_count() != estimates.scan_count()) {
     throw InvalidArgument("evaluate_run: truth has " + std::to_string(truth.scan_count()) +
                           " scans but the estimates have " + std::to_string(estimates.scan_count()));
   }
-  check_indices(params.position_indices);
   // Checked here too so that a run without scans still rejects bad parameters.
-  if (!(params.c > 0.0) || !std::isfinite(params.c))
-    throw InvalidArgument("metrics: c must be finite and > 0");
-  if (!(params.p >= 1.0) || !std::isfinite(params.p))
-    throw InvalidArgument("metrics: p must be finite and >= 1");
+  validate(params);
   RunMetrics run;
   const int K = truth.scan_count();
   run.scans.reserve(static_cast<std::size_t>(K));

@@ -32,4 +32,7 @@ class ParseError : public std::runtime_error {
   std::string message_;
 };
 
+// A number as an error message shows it: the shortest text that reads back as the same double.
+std::string format_number(double value);
+
 }  // namespace imfphd

@@ -45,6 +45,10 @@ Matrix truth_positions(const std::vector<TargetState>& targets, const std::vecto
 Matrix estimate_positions(const std::vector<TargetEstimate>& estimates,
                           const std::vector<int>& position_indices);
 
+// Throws InvalidArgument naming the parameter when c is not finite and > 0, p is not finite and
+// >= 1, c^p is beyond double (the GOSPA parts are p-th powers), or position_indices is empty.
+void validate(const MetricParameters& params);
+
 // Metrics of one scan between truth positions X and estimated positions Y (k left as 0).
 ScanMetrics evaluate_scan(const Matrix& X, const Matrix& Y, const MetricParameters& params = {});
 
