@@ -308,6 +308,7 @@ TEST(ScenarioToml, RoundTripKeepsAwkwardDoublesExactly) {
   s.model.smc.seed = 9223372036854775807u;  // largest TOML integer
   s.noise_fit.seed = 9223372036854775808u;  // one more: written as a string
   s.noise_fit.components = 2;
+  s.noise_fit.oracle = true;  // a transition names the given noise components
   s.model.imf.transition = Matrix{{0.9, 0.1}, {0.25, 0.75}};
   const Scenario back = parse_scenario_toml(scenario_to_toml(s), "written.toml");
   expect_same_scenario(s, back);
@@ -464,6 +465,27 @@ TEST(ScenarioToml, MissingRequiredPartsAreNamed) {
   }
 }
 
+// The library takes any dimensions; a reader that needs some (the command line's CSV files: a
+// 4-state and 2-D measurements) is told at measurement.H or motion.F.
+TEST(ScenarioToml, AShapeAskedForIsCheckedAtTheMatrixThatSetsIt) {
+  EXPECT_NO_THROW(parse_scenario_toml(kBase, "case.toml", ScenarioShape::csv_files()));
+  const auto fails_at = [](const ScenarioShape& shape, const std::string& needle,
+                           std::initializer_list<std::string> words) {
+    try {
+      parse_scenario_toml(kBase, "case.toml", shape);
+      ADD_FAILURE() << "no ParseError";
+    } catch (const ParseError& e) {
+      const Position where = position_of(kBase, needle);
+      EXPECT_EQ(e.where().line, where.line) << e.what();
+      EXPECT_EQ(e.where().column, where.column) << e.what();
+      for (const auto& word : words) EXPECT_NE(e.message().find(word), std::string::npos) << e.what();
+    }
+  };
+  fails_at({4, 3, "the reader"}, "[[1.0, 0.0, 0.0, 0.0],\n     [0.0, 0.0, 1.0",
+           {"measurement.H has 2 rows", "the reader needs measurements of dimension 3"});
+  fails_at({6, 2, "the reader"}, "[[1.0, 1.0, 0.0, 0.0]", {"motion.F is 4x4", "a state of dimension 6"});
+}
+
 TEST(ScenarioToml, RegionsAndTransitionsAreChecked) {
   expect_error_at(edit("upper = [200, 200]", "upper = [200, 0]"), "[200, 0]", 0,
                   {"clutter.region.upper", "exceed"});
@@ -478,6 +500,14 @@ TEST(ScenarioToml, RegionsAndTransitionsAreChecked) {
   expect_error_at(kBase + "[imf]\ntransition = [[1.0]]\n", "[[1.0]]", 0,
                   {"imf.transition", "2x2", "[[noise]]"});
   expect_error_at(kBase + "[reduction]\nmerge_threshold = -4\n", "-4", 0, {"reduction.merge_threshold"});
+  // A valid transition, but for a fitted mixture (oracle = false, the default) it names nothing.
+  const std::string sticky = "[imf]\ntransition = [[0.9, 0.1], [0.3, 0.7]]\n";
+  expect_error_at(kBase + sticky, "[[0.9, 0.1]", 0, {"imf.transition", "oracle = true"});
+  EXPECT_NO_THROW(parse_scenario_toml(kBase + sticky + "[noise_fit]\noracle = true\n", "case.toml"));
+  // A fixed L of the fit needs L (nz + 1) samples.
+  expect_error_at(kBase + "[noise_fit]\nsamples = 8\ncomponents = 3\n", "components = 3", 13,
+                  {"noise_fit.components", "at least 9 samples", "samples = 8"});
+  EXPECT_NO_THROW(parse_scenario_toml(kBase + "[noise_fit]\nsamples = 9\ncomponents = 3\n", "case.toml"));
 }
 
 // Regression (found by fuzz_scenario_toml): toml++ 3.3 reaches an unreachable branch on some

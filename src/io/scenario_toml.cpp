@@ -4,7 +4,6 @@
 
 #include <algorithm>
 #include <cctype>
-#include <charconv>
 #include <climits>
 #include <cmath>
 #include <cstdint>
@@ -58,9 +57,7 @@ std::string str(std::int64_t v) {
 std::string format_double(double v) {
   if (std::isnan(v)) return "nan";
   if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
-  char buffer[64];
-  const auto result = std::to_chars(buffer, buffer + sizeof buffer, v);
-  std::string out(buffer, result.ptr);
+  std::string out = format_number(v);
   if (out.find_first_of(".e") == std::string::npos) out += ".0";
   return out;
 }
@@ -445,7 +442,7 @@ void read_smc(const Reader& r, const Table& t, SmcParameters& p) {
   if (const auto* n = t.find("seed")) p.seed = r.seed(*n, t.key_name("seed"));
 }
 
-void read_noise_fit(const Reader& r, const Table& t, NoiseFitConfig& c) {
+void read_noise_fit(const Reader& r, const Table& t, NoiseFitConfig& c, Eigen::Index nz) {
   t.allow_only({"oracle", "samples", "components", "max_components", "zero_mean", "seed"});
   if (const auto* n = t.find("oracle")) c.oracle = r.boolean(*n, t.key_name("oracle"));
   if (const auto* n = t.find("samples")) c.samples = r.count(*n, t.key_name("samples"), 1);
@@ -454,6 +451,12 @@ void read_noise_fit(const Reader& r, const Table& t, NoiseFitConfig& c) {
     c.max_components = r.count(*n, t.key_name("max_components"), 1);
   if (const auto* n = t.find("zero_mean")) c.zero_mean = r.boolean(*n, t.key_name("zero_mean"));
   if (const auto* n = t.find("seed")) c.seed = r.seed(*n, t.key_name("seed"));
+  // A fixed L needs L (nz + 1) samples (mixture_fit.hpp); under BIC the fit tries only the L they support.
+  const auto per_component = static_cast<std::size_t>(nz) + 1;
+  if (c.components && *c.components > c.samples / per_component)
+    r.fail(*t.find("components"), t.key_name("components") + " = " + std::to_string(*c.components) +
+                                      " needs at least " + std::to_string(*c.components * per_component) +
+                                      " samples (L (nz + 1)), but samples = " + std::to_string(c.samples));
 }
 
 TargetSpec read_target(const Reader& r, const Table& t, int scans, Eigen::Index nx) {
@@ -468,7 +471,7 @@ TargetSpec read_target(const Reader& r, const Table& t, int scans, Eigen::Index 
   return target;
 }
 
-Scenario read_document(const Reader& r, const toml::table& document) {
+Scenario read_document(const Reader& r, const toml::table& document, const ScenarioShape& shape) {
   const Table top(r, document, "");
   top.allow_only({"name", "scans", "motion", "spawn", "birth", "measurement", "noise", "clutter", "target",
                   "reduction", "gating", "extraction", "imf", "smc", "noise_fit"});
@@ -479,8 +482,13 @@ Scenario read_document(const Reader& r, const toml::table& document) {
 
   // Dimensions come from motion.F (state) and measurement.H (measurement); all else is checked against them.
   TrackingModel& model = s.model;
-  read_motion(r, top.table("motion", top.required("motion")), model.motion);
+  const Table motion = top.table("motion", top.required("motion"));
+  read_motion(r, motion, model.motion);
   const Eigen::Index nx = model.motion.F.rows();
+  if (shape.state_dim > 0 && nx != shape.state_dim)
+    r.fail(motion.required("F"), motion.key_name("F") + " is " + std::to_string(nx) + "x" +
+                                     std::to_string(nx) + ", but " + shape.why +
+                                     " needs a state of dimension " + std::to_string(shape.state_dim));
 
   const Table measurement = top.table("measurement", top.required("measurement"));
   measurement.allow_only({"H", "p_D"});
@@ -489,6 +497,10 @@ Scenario read_document(const Reader& r, const toml::table& document) {
   if (const auto* n = measurement.find("p_D"))
     model.measurement.p_D = r.probability(*n, measurement.key_name("p_D"));
   const Eigen::Index nz = model.measurement.H.rows();
+  if (shape.measurement_dim > 0 && nz != shape.measurement_dim)
+    r.fail(measurement.required("H"), measurement.key_name("H") + " has " + std::to_string(nz) +
+                                          " rows, but " + shape.why + " needs measurements of dimension " +
+                                          std::to_string(shape.measurement_dim));
 
   if (const auto* n = top.find("spawn"))
     for (const auto& t : top.tables("spawn", *n)) model.spawns.push_back(read_spawn(r, t, nx));
@@ -523,7 +535,17 @@ Scenario read_document(const Reader& r, const toml::table& document) {
   if (const auto* n = top.find("imf"))
     read_imf(r, top.table("imf", *n), model.imf, model.measurement.noise.components.size());
   if (const auto* n = top.find("smc")) read_smc(r, top.table("smc", *n), model.smc);
-  if (const auto* n = top.find("noise_fit")) read_noise_fit(r, top.table("noise_fit", *n), s.noise_fit);
+  if (const auto* n = top.find("noise_fit")) read_noise_fit(r, top.table("noise_fit", *n), s.noise_fit, nz);
+  // A transition matrix's rows and columns are the [[noise]] components. A fitted mixture has its
+  // own components (ordered by weight, their number chosen by BIC), which the matrix does not name.
+  if (model.imf.transition && !s.noise_fit.oracle) {
+    const Table imf = top.table("imf", *top.find("imf"));
+    r.fail(*imf.find("transition"),
+           imf.key_name("transition") +
+               " is given for the [[noise]] components, but the filters use a mixture "
+               "fitted to noise samples (noise_fit.oracle = false), whose components it "
+               "does not name: set noise_fit.oracle = true, or leave the transition out");
+  }
 
   // The library's own check, for anything the per-key checks above missed; the message names the part,
   // which is mapped back to its table.
@@ -700,7 +722,8 @@ void reject_non_ascii_outside_strings(std::string_view text, const std::string& 
 }
 }  // namespace
 
-Scenario parse_scenario_toml(std::string_view text, const std::string& source_name) {
+Scenario parse_scenario_toml(std::string_view text, const std::string& source_name,
+                             const ScenarioShape& shape) {
   const Reader reader(source_name);
   reject_non_ascii_outside_strings(text, source_name);
   toml::table document;
@@ -709,16 +732,16 @@ Scenario parse_scenario_toml(std::string_view text, const std::string& source_na
   } catch (const toml::parse_error& e) {
     reader.fail(e.source(), std::string(e.description()));
   }
-  return read_document(reader, document);
+  return read_document(reader, document, shape);
 }
 
-Scenario read_scenario_toml(const std::filesystem::path& path) {
+Scenario read_scenario_toml(const std::filesystem::path& path, const ScenarioShape& shape) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw ParseError(SourceLocation{path.string(), 0, 0}, "cannot open scenario file");
   std::ostringstream text;
   text << in.rdbuf();
   if (in.bad()) throw ParseError(SourceLocation{path.string(), 0, 0}, "cannot read scenario file");
-  return parse_scenario_toml(text.str(), path.string());
+  return parse_scenario_toml(text.str(), path.string(), shape);
 }
 
 std::string noise_mixture_to_toml(const GaussianMixture& mixture) {

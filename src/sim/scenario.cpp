@@ -17,13 +17,19 @@ void Scenario::validate() const {
     if (target.dies < target.born || target.dies > scans)
       throw InvalidArgument(which + ": dies must be in born..scans");
     if (target.initial_state.size() != model.state_dim() || !target.initial_state.allFinite())
-      throw InvalidArgument(which + ": initial state must be a finite " + std::to_string(model.state_dim()) + "-vector");
+      throw InvalidArgument(which + ": initial state must be a finite " + std::to_string(model.state_dim()) +
+                            "-vector");
     for (std::size_t u = 0; u < t; ++u)
       if (targets[u].id == target.id) throw InvalidArgument(which + ": id is used twice");
   }
   if (noise_fit.samples < 1) throw InvalidArgument("noise_fit.samples must be >= 1");
-  if (noise_fit.components && *noise_fit.components < 1) throw InvalidArgument("noise_fit.components must be >= 1");
+  if (noise_fit.components && *noise_fit.components < 1)
+    throw InvalidArgument("noise_fit.components must be >= 1");
   if (noise_fit.max_components < 1) throw InvalidArgument("noise_fit.max_components must be >= 1");
+  // The matrix's rows and columns are the given noise components, not a fitted mixture's.
+  if (model.imf.transition && !noise_fit.oracle)
+    throw InvalidArgument(
+        "imf.transition needs noise_fit.oracle = true: a fitted mixture has components of its own");
 }
 
 Scenario paper_scenario() {

@@ -10,13 +10,26 @@
 
 namespace imfphd {
 
+// Dimensions a reader of the scenario needs (0: any), and why, for the message. The library's
+// filters take any; the command line's CSV files hold a 4-state [px, vx, py, vy] and 2-D
+// measurements (x, y), so it asks for ScenarioShape::csv_files().
+struct ScenarioShape {
+  Eigen::Index state_dim = 0;        // the size of motion.F
+  Eigen::Index measurement_dim = 0;  // the rows of measurement.H
+  std::string why;
+  static ScenarioShape csv_files() {
+    return {4, 2, "the CSV files (truth.csv: px, vx, py, vy; meas.csv: x, y)"};
+  }
+};
+
 // Parses a scenario document. `source_name` is the file name reported in errors.
-// Throws ParseError on a syntax error, an unknown key, a wrong type, an out-of-range value or
-// inconsistent dimensions.
-Scenario parse_scenario_toml(std::string_view text, const std::string& source_name);
+// Throws ParseError on a syntax error, an unknown key, a wrong type, an out-of-range value,
+// inconsistent dimensions, or dimensions other than `shape` asks for (at motion.F or measurement.H).
+Scenario parse_scenario_toml(std::string_view text, const std::string& source_name,
+                             const ScenarioShape& shape = {});
 
 // Reads and parses a scenario file; a file that cannot be read is a ParseError without position.
-Scenario read_scenario_toml(const std::filesystem::path& path);
+Scenario read_scenario_toml(const std::filesystem::path& path, const ScenarioShape& shape = {});
 
 // A readable, lightly commented TOML document; for a valid scenario (Scenario::validate),
 // parse_scenario_toml turns it back into an equal Scenario, every double bit for bit.
