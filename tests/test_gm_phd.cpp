@@ -114,6 +114,51 @@ TEST(GmPhd, ExtractionGivesRoundedCopies) {
   EXPECT_EQ(filter->extract().size(), 3u);
 }
 
+// Two reported components with one inherited label (a track's detection term and its missed-detection
+// term both kept, say): after reduce() the heavier keeps the label, the lighter takes a fresh one,
+// and the fresh one stays with it in the next scan. Copies of one component share its label.
+TEST(GmPhd, OneScansEstimatesCarryDistinctLabels) {
+  for (const FilterKind kind :
+       {FilterKind::kGmPhdMatched, FilterKind::kImfGmPhd, FilterKind::kMixtureGmPhd}) {
+    TrackingModel model = single_target_model(0.9, 5.0);
+    model.birth.components.clear();
+    auto filter = make_gm_filter(kind, model);
+    IntensityComponent light, heavy, other, copies;
+    light.w = 0.8;
+    heavy.w = 0.9;
+    other.w = 0.7;
+    copies.w = 2.2;
+    light.label = heavy.label = 7;
+    other.label = 3;
+    copies.label = 5;
+    const double xs[4] = {0.0, 100.0, 50.0, 150.0};
+    IntensityComponent* all[4] = {&light, &heavy, &other, &copies};
+    for (int i = 0; i < 4; ++i) {
+      all[i]->m = Vector::Zero(4);
+      all[i]->m[0] = xs[i];  // far apart: nothing merges
+      all[i]->P = Matrix::Identity(4, 4);
+    }
+    filter->set_intensity({light, heavy, other, copies});
+    filter->reduce();
+    const auto estimates = filter->extract();
+    ASSERT_EQ(estimates.size(), 5u) << filter_name(kind);
+    // Heaviest first: the two copies (label 5), heavy (keeps 7), light (fresh: 8), other (3).
+    EXPECT_EQ(estimates[0].label, 5);
+    EXPECT_EQ(estimates[1].label, 5);
+    EXPECT_EQ(estimates[2].label, 7);
+    EXPECT_EQ(estimates[2].x[0], 100.0);
+    EXPECT_EQ(estimates[3].label, 8) << filter_name(kind);
+    EXPECT_EQ(estimates[3].x[0], 0.0);
+    EXPECT_EQ(estimates[4].label, 3);
+    // The fresh label is the component's from now on.
+    filter->predict();
+    std::vector<Label> at_origin;
+    for (const auto& c : filter->intensity())
+      if (c.m[0] == 0.0) at_origin.push_back(c.label);
+    EXPECT_EQ(at_origin, std::vector<Label>{8});
+  }
+}
+
 TEST(GmPhd, ZeroClutterAndFarMeasurementGiveNoNaN) {
   TrackingModel model = single_target_model(1.0, 0.0);
   model.measurement.noise = GaussianMixture::single(Vector::Zero(2), 1e-10 * Matrix::Identity(2, 2));

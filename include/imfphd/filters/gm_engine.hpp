@@ -211,7 +211,8 @@ class GmPhdEngine {
     pruned_ = true;  // emit_updated built no term below T (nor a NaN weight)
   }
 
-  // Leaves the mixture in the reducer's spatial order (MixtureReducer::reduce), on the merge axes.
+  // Leaves the mixture in the reducer's spatial order (MixtureReducer::reduce), on the merge axes,
+  // with distinct labels on the components extract() reports.
   void reduce() {
     if (model_.brute_force)
       reducer_.reduce(components_, model_.reduction, model_.merge_axes[0], model_.merge_axes[1], 1, false,
@@ -220,21 +221,14 @@ class GmPhdEngine {
       reducer_.reduce(components_, model_.reduction, model_.merge_axes[0], model_.merge_axes[1],
                       model_.threads, pruned_);
     pruned_ = false;
+    distinguish_reported_labels();
   }
 
   // Every component with w above the threshold gives round(w) copies of its mean (Vo & Ma),
   // heaviest first (ties in mixture order), whatever order the mixture is kept in.
   std::vector<TargetEstimate> extract() const {
-    // (weight, index) pairs: sorting them reads no component, and the index breaks ties, so the
-    // order is strict and std::sort needs no buffer.
-    std::vector<std::pair<double, std::size_t>> extracted;
-    for (std::size_t j = 0; j < components_.size(); ++j)
-      if (components_[j].w > model_.extraction_threshold) extracted.emplace_back(components_[j].w, j);
-    std::sort(extracted.begin(), extracted.end(), [](const auto& a, const auto& b) {
-      return a.first > b.first || (a.first == b.first && a.second < b.second);
-    });
     std::vector<TargetEstimate> out;
-    for (const auto& [w, j] : extracted) {
+    for (const auto& [w, j] : reported()) {
       const auto& c = components_[j];
       const auto copies = std::max<long>(1, std::lround(w));
       for (long n = 0; n < copies; ++n) out.push_back({Vector(c.m), c.label, w});
@@ -249,6 +243,35 @@ class GmPhdEngine {
   }
 
  private:
+  // The components extract() reports, as (weight, index) pairs, heaviest first and ties by index:
+  // sorting them reads no component, and the index makes the order strict.
+  std::vector<std::pair<double, std::size_t>> reported() const {
+    std::vector<std::pair<double, std::size_t>> out;
+    for (std::size_t j = 0; j < components_.size(); ++j)
+      if (components_[j].w > model_.extraction_threshold) out.emplace_back(components_[j].w, j);
+    std::sort(out.begin(), out.end(), [](const auto& a, const auto& b) {
+      return a.first > b.first || (a.first == b.first && a.second < b.second);
+    });
+    return out;
+  }
+
+  // Labels are inherited (a component's missed-detection and detection terms keep its label), so
+  // two reported components can carry one label. The heavier keeps it and the lighter takes a fresh
+  // one, which then stays with it: the labels of one scan's estimates are distinct, and a label
+  // names one track. (Copies of one component, w >= 1.5, share its label.)
+  void distinguish_reported_labels() {
+    const auto order = reported();
+    // (label, rank in the report): sorted, each label's first entry is its heaviest holder.
+    std::vector<std::pair<Label, std::size_t>> by_label(order.size());
+    for (std::size_t r = 0; r < order.size(); ++r) by_label[r] = {components_[order[r].second].label, r};
+    std::sort(by_label.begin(), by_label.end());
+    std::vector<bool> renamed(order.size(), false);
+    for (std::size_t i = 1; i < by_label.size(); ++i)
+      renamed[by_label[i].second] = by_label[i].first == by_label[i - 1].first;
+    for (std::size_t r = 0; r < order.size(); ++r)  // fresh labels in report order
+      if (renamed[r]) components_[order[r].second].label = next_label_++;
+  }
+
   // Section 3 step 2: c_u = sum_l P~_lu theta_l, mixed moments m^u, P^u; models[u].theta := c_u.
   void interact(Component& c) const {
     const std::size_t L = model_.noise.size();
