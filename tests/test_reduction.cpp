@@ -116,6 +116,30 @@ TEST(Reduction, MergePreservesMass) {
   EXPECT_NEAR(after, before, 1e-12 * before);
 }
 
+// With T = 0 weightless terms survive the prune (p_D = 1 gives missed-detection terms of weight 0).
+// Merged, they have no moments to match: the result is the head's, not 0/0.
+TEST(Reduction, WeightlessComponentsMergeWithoutNaN) {
+  std::vector<C4> components = {make(0.0, StateVector<4>(1, 2, 3, 4), 1.0, 1),
+                                make(0.0, StateVector<4>(1, 2, 3, 4.5), 2.0, 2),
+                                make(0.5, StateVector<4>(50, 0, 0, 0), 1.0, 3)};
+  for (const bool indexed : {false, true}) {
+    std::vector<C4> in = components;
+    MixtureReducer<4> reducer;
+    ReductionParameters params;
+    params.prune_threshold = 0.0;
+    reducer.reduce(in, params, indexed ? 0 : -1, indexed ? 2 : -1);
+    ASSERT_EQ(in.size(), 2u);
+    for (const auto& c : in) {
+      EXPECT_TRUE(c.m.allFinite()) << c.m.transpose();
+      EXPECT_TRUE(c.P.allFinite());
+      if (c.w == 0.0) {
+        EXPECT_EQ(c.m, components[0].m);
+        EXPECT_EQ(c.P, components[0].P);
+      }
+    }
+  }
+}
+
 TEST(Reduction, MergedMomentsAreTheMomentMatch) {
   const C4 a = make(0.6, StateVector<4>(0, 0, 0, 0), 1.0, 7);
   const C4 b = make(0.2, StateVector<4>(1, 0, 0.5, 0), 2.0, 8);

@@ -46,6 +46,12 @@ GmComponent<NX> merge_members(const std::vector<GmComponent<NX>>& components,
     out.w += components[i].w;
     out.m += components[i].w * components[i].m;
   }
+  if (!(out.w > 0.0)) {  // weightless members (T = 0 keeps them): no moments to match, so the head's
+    const double w = out.w;
+    out = head;
+    out.w = w;
+    return out;
+  }
   out.m /= out.w;
   out.P = StateCovariance<NX>::Zero(head.P.rows(), head.P.cols());
   for (auto i : members) {
