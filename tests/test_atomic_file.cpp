@@ -2,6 +2,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -127,6 +128,93 @@ TEST_F(AtomicFile, RelativePathWritesIntoTheCurrentDirectory) {
   fs::current_path(previous);
   EXPECT_EQ(content_of(dir_ / "rel.csv"), "r\n");
   EXPECT_EQ(entries(), std::vector<std::string>{"rel.csv"});
+}
+
+TEST_F(AtomicFile, StagedFilesReplaceTheirTargetsOnlyOnCommit) {
+  write_file_atomically(dir_ / "a.csv", std::string("old a\n"));
+  {
+    StagedFiles files;
+    files.stage(dir_ / "a.csv", std::string("new a\n"));
+    files.stage(dir_ / "sub" / "deeper" / "b.csv", [](std::ostream& out) { out << "new b\n"; });
+    EXPECT_EQ(content_of(dir_ / "a.csv"), "old a\n");
+    EXPECT_FALSE(fs::exists(dir_ / "sub" / "deeper" / "b.csv"));
+    EXPECT_EQ(files.targets(), (std::vector<fs::path>{dir_ / "a.csv", dir_ / "sub" / "deeper" / "b.csv"}));
+    files.commit();
+    EXPECT_TRUE(files.targets().empty());
+  }
+  EXPECT_EQ(content_of(dir_ / "a.csv"), "new a\n");
+  EXPECT_EQ(content_of(dir_ / "sub" / "deeper" / "b.csv"), "new b\n");
+  EXPECT_EQ(entries(), (std::vector<std::string>{"a.csv", "sub"})) << "no temporary left";
+}
+
+TEST_F(AtomicFile, StagedFilesLeaveEverythingAsItWasWhenOneTargetFails) {
+  write_file_atomically(dir_ / "truth.csv", std::string("OLD\n"));
+  fs::create_directory(dir_ / "meas.csv");
+  {
+    StagedFiles files;
+    files.stage(dir_ / "truth.csv", std::string("new\n"));
+    files.stage(dir_ / "new" / "folder" / "x.csv", std::string("x\n"));
+    try {
+      files.stage(dir_ / "meas.csv", std::string("new\n"));
+      FAIL() << "expected std::runtime_error";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find((dir_ / "meas.csv").string() + ": it is a directory"),
+                std::string::npos)
+          << e.what();
+    }
+    EXPECT_THROW(files.stage(dir_ / "truth.csv", std::string("twice\n")), std::runtime_error);
+    EXPECT_THROW(files.stage(dir_ / "y.csv", [](std::ostream&) { throw std::logic_error("writer failed"); }),
+                 std::logic_error);
+  }  // destroyed without commit()
+  EXPECT_EQ(content_of(dir_ / "truth.csv"), "OLD\n");
+  EXPECT_TRUE(fs::is_directory(dir_ / "meas.csv"));
+  // No temporary, and the folders the set created are gone.
+  auto names = entries();
+  std::sort(names.begin(), names.end());
+  EXPECT_EQ(names, (std::vector<std::string>{"meas.csv", "truth.csv"}));
+}
+
+TEST_F(AtomicFile, StagedFilesCommitNothingWhenATargetBecameADirectory) {
+  write_file_atomically(dir_ / "a.csv", std::string("old a\n"));
+  {
+    StagedFiles files;
+    files.stage(dir_ / "a.csv", std::string("new a\n"));
+    files.stage(dir_ / "b.csv", std::string("new b\n"));
+    fs::create_directory(dir_ / "b.csv");
+    EXPECT_THROW(files.commit(), std::runtime_error);
+  }
+  EXPECT_EQ(content_of(dir_ / "a.csv"), "old a\n");
+  auto names = entries();
+  std::sort(names.begin(), names.end());
+  EXPECT_EQ(names, (std::vector<std::string>{"a.csv", "b.csv"}));
+}
+
+TEST_F(AtomicFile, OutputChecksRejectFoldersFilesAsFoldersAndDevices) {
+  fs::create_directory(dir_ / "sub");
+  write_file_atomically(dir_ / "plain", std::string("x"));
+  EXPECT_NO_THROW(check_output_file(dir_ / "new.csv"));
+  EXPECT_NO_THROW(check_output_file(dir_ / "missing" / "deeper" / "new.csv"));
+  EXPECT_NO_THROW(check_output_file(dir_ / "plain"));
+  EXPECT_THROW(check_output_file(dir_ / "sub"), std::runtime_error);
+  EXPECT_THROW(check_output_file(""), std::runtime_error);
+  try {
+    check_output_file(dir_ / "plain" / "deeper" / "x.csv");
+    FAIL() << "expected std::runtime_error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find((dir_ / "plain").string() + " is not a directory"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_FALSE(fs::exists(dir_ / "missing"));
+  // Renaming over a device (say --out /dev/null) would replace the device with a plain file. A
+  // FIFO of our own stands for it (creating a device needs root).
+  const fs::path fifo = dir_ / "fifo";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  EXPECT_THROW(check_output_file(fifo), std::runtime_error);
+  EXPECT_THROW(write_file_atomically(fifo, std::string("x")), std::runtime_error);
+  struct stat info {};
+  ASSERT_EQ(::lstat(fifo.c_str(), &info), 0);
+  EXPECT_TRUE(S_ISFIFO(info.st_mode));
 }
 
 }  // namespace
