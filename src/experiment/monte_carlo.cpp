@@ -62,7 +62,7 @@ RunRecord run_once(const Scenario& scenario, const std::vector<Entry>& entries, 
   record.metrics.reserve(entries.size());
   for (const Entry& entry : entries) {
     TrackingModel model = entry.model;
-    model.smc.seed = derive_seed(entry.model.smc.seed, run);
+    model.smc.seed = smc_seed_for_run(entry.model.smc.seed, run);
     const std::unique_ptr<PhdFilter> filter = make_filter(entry.kind, model);
     EstimateHistory estimates;
     estimates.scans.reserve(sim.measurements.scans.size());
@@ -146,6 +146,8 @@ FilterSummary summarise(const Entry& entry, std::size_t f, const std::vector<std
 }
 
 }  // namespace
+
+std::uint64_t smc_seed_for_run(std::uint64_t smc_seed, std::uint64_t run) { return derive_seed(smc_seed, run); }
 
 ExperimentResult run_experiment(const Scenario& scenario, const ExperimentOptions& options) {
   if (options.runs == 0) throw InvalidArgument("the experiment needs at least one run");

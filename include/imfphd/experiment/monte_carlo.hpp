@@ -70,9 +70,14 @@ struct ExperimentResult {
   SimulatedRun first_run;              // run 0's truth and measurements (empty when no run completed)
 };
 
+// The particle filter's seed in run `run` (0-based) of an experiment whose model has smc.seed =
+// `smc_seed`: run_experiment seeds every smc-phd entry of run `run` with it, so a filter built on
+// a model with this seed reproduces that run's estimates from its measurements.
+std::uint64_t smc_seed_for_run(std::uint64_t smc_seed, std::uint64_t run);
+
 // Runs the experiment on options.threads threads. The summaries are identical, bit for bit, for
 // any thread count: each run's results are kept in its own slot and reduced in run order.
-// SMC-PHD's particle seed is derived per run from (model.smc.seed, run). Throws InvalidArgument
+// SMC-PHD's particle seed is smc_seed_for_run(model.smc.seed, run). Throws InvalidArgument
 // for runs = 0, an empty scenario or bad metric parameters; an exception in any run (for example
 // a filter make_filter cannot build) stops the others and is rethrown.
 ExperimentResult run_experiment(const Scenario& scenario, const ExperimentOptions& options);
