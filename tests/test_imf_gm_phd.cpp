@@ -83,6 +83,7 @@ TEST(ImfGmPhd, PersistentRegimeMatrixCarriesNormalisedModelProbabilities) {
   Matrix T(2, 2);
   T << 0.95, 0.05, 0.1, 0.9;
   s.model.imf.transition = T;
+  s.noise_fit.oracle = true;  // the matrix names the scenario's own noise components
   const auto sim = simulate_run(s, 5, 2);
   auto f = make_gm_filter(FilterKind::kImfGmPhd, s.model);
   for (int k = 1; k <= s.scans; ++k) {

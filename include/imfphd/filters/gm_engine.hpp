@@ -94,6 +94,7 @@ class GmPhdEngine {
   // Handing out the mixture for change voids what update() vouched for (see pruned_).
   std::vector<Component>& components() {
     pruned_ = false;
+    reported_valid_ = false;
     return components_;
   }
   const std::vector<Component>& components() const { return components_; }
@@ -106,6 +107,7 @@ class GmPhdEngine {
   // Survival, spawning and birth (section 2 "Predict"; section 3 steps 1-3 for IMF).
   void predict() {
     pruned_ = false;  // p_S may take weights below T
+    reported_valid_ = false;
     const auto survive = [&](Component& c) {
       if (tracks_models()) interact(c);
       c.w *= model_.p_S;
@@ -209,6 +211,7 @@ class GmPhdEngine {
     last_updated_size_ = next_.size();
     components_.swap(next_);
     pruned_ = true;  // emit_updated built no term below T (nor a NaN weight)
+    reported_valid_ = false;
   }
 
   // Leaves the mixture in the reducer's spatial order (MixtureReducer::reduce), on the merge axes,
@@ -221,14 +224,18 @@ class GmPhdEngine {
       reducer_.reduce(components_, model_.reduction, model_.merge_axes[0], model_.merge_axes[1],
                       model_.threads, pruned_);
     pruned_ = false;
+    reported_ = reported();
+    reported_valid_ = true;
     distinguish_reported_labels();
   }
 
   // Every component with w above the threshold gives round(w) copies of its mean (Vo & Ma),
   // heaviest first (ties in mixture order), whatever order the mixture is kept in.
   std::vector<TargetEstimate> extract() const {
+    std::vector<std::pair<double, std::size_t>> fresh;
+    const auto& order = reported_valid_ ? reported_ : (fresh = reported());
     std::vector<TargetEstimate> out;
-    for (const auto& [w, j] : reported()) {
+    for (const auto& [w, j] : order) {
       const auto& c = components_[j];
       const auto copies = std::max<long>(1, std::lround(w));
       for (long n = 0; n < copies; ++n) out.push_back({Vector(c.m), c.label, w});
@@ -260,7 +267,7 @@ class GmPhdEngine {
   // one, which then stays with it: the labels of one scan's estimates are distinct, and a label
   // names one track. (Copies of one component, w >= 1.5, share its label.)
   void distinguish_reported_labels() {
-    const auto order = reported();
+    const auto& order = reported_;
     // (label, rank in the report): sorted, each label's first entry is its heaviest holder.
     std::vector<std::pair<Label, std::size_t>> by_label(order.size());
     for (std::size_t r = 0; r < order.size(); ++r) by_label[r] = {components_[order[r].second].label, r};
@@ -622,6 +629,10 @@ class GmPhdEngine {
   // True from update() until the mixture may have changed: every weight is then >= T, so
   // reduce() need not prune (a pass over every component that would drop nothing).
   bool pruned_ = false;
+  // What extract() reports, found by reduce() (which tells their labels apart), until the mixture
+  // changes; not copied with the engine.
+  std::vector<std::pair<double, std::size_t>> reported_;
+  bool reported_valid_ = false;
 };
 
 }  // namespace imfphd
