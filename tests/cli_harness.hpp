@@ -3,6 +3,7 @@
 #include <sys/wait.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -25,16 +26,24 @@ inline std::string read_text(const std::filesystem::path& path) {
 
 // A fresh, empty scratch folder under the system temp directory.
 inline std::filesystem::path scratch_dir(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() / ("imfphd-test-" + name + "-" + std::to_string(::getpid()));
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("imfphd-test-" + name + "-" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   return dir;
 }
 
+// The binary under test: IMFPHD_CLI_PATH, or $IMFPHD_TEST_CLI when set (to run the CLI tests
+// against another build, for example one from before a fix).
+inline std::string cli_path() {
+  const char* other = std::getenv("IMFPHD_TEST_CLI");
+  return other != nullptr && *other != '\0' ? std::string(other) : std::string(IMFPHD_CLI_PATH);
+}
+
 inline CliResult run_cli(const std::string& args, const std::filesystem::path& scratch) {
   const auto out = scratch / "stdout.txt", err = scratch / "stderr.txt";
-  const std::string command = std::string(IMFPHD_CLI_PATH) + " " + args + " </dev/null >" + out.string() + " 2>" +
-                              err.string();
+  const std::string command =
+      "'" + cli_path() + "' " + args + " </dev/null >" + out.string() + " 2>" + err.string();
   const int raw = std::system(command.c_str());
   CliResult r;
   r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;

@@ -10,14 +10,16 @@
 #include "figures.hpp"
 #include "imfphd/experiment/tiled_benchmark.hpp"
 #include "imfphd/io/atomic_file.hpp"
+#include "option_checks.hpp"
+#include "progress.hpp"
 
 namespace imfphd::cli {
 
 namespace {
 struct BenchOptions {
-  std::vector<int> tiles = {1, 10, 100, 1000, 2500};
+  std::string tiles = "1,10,100,1000,2500";
   int scans = 30;
-  std::vector<std::string> filters = {"imf-gmphd"};
+  std::string filters = "imf-gmphd";
   std::size_t threads = 1;
   std::uint64_t seed = 1;
   double min_time = TiledBenchOptions{}.min_seconds;
@@ -51,9 +53,7 @@ void print_table(std::ostream& os, const std::vector<TiledBenchRow>& rows) {
 }
 
 // Time per scan against targets on log-log axes, one line per filter.
-void write_figure(const std::filesystem::path& dir, const std::vector<TiledBenchRow>& rows,
-                  const std::vector<std::string>& filters) {
-  std::filesystem::create_directories(dir);
+FigureFiles bench_figure(const std::vector<TiledBenchRow>& rows, const std::vector<std::string>& filters) {
   std::ostringstream data;
   data << "# filter index, targets, ms per scan (median), ms per scan (p90)\n";
   std::string plot =
@@ -69,56 +69,74 @@ void write_figure(const std::filesystem::path& dir, const std::vector<TiledBench
     plot += (f > 0 ? ", " : "") + std::string("'bench.dat' index ") + std::to_string(f) +
             " using 2:3 with linespoints lw 2 pt 7 title \"" + filters[f] + "\"";
   }
-  write_file_atomically(dir / "bench.dat", data.str());
-  write_file_atomically(dir / "bench.gp",
-                        gnuplot_script("bench", "time per scan against targets", plot + "\n"));
-  const FigureOutcome outcome = render_figures(dir, {"bench"});
-  std::cerr << (outcome.drawn ? "figure: " + (dir / "bench.png").string()
-                              : "figure not drawn: " + outcome.note)
-            << '\n';
+  FigureFiles figure;
+  figure.files = {{"bench.dat", data.str()},
+                  {"bench.gp", gnuplot_script("bench", "time per scan against targets", plot + "\n")}};
+  figure.names = {"bench"};
+  return figure;
 }
 }  // namespace
 
 void add_bench_command(CLI::App& app) {
   auto opts = std::make_shared<BenchOptions>();
   auto* cmd = app.add_subcommand("bench", "Time per scan of the filters on the tiled paper world");
-  cmd->add_option("--tiles", opts->tiles, "Tile counts (comma separated)")
-      ->delimiter(',')
-      ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+  cmd->add_option("--tiles", opts->tiles, "Tile counts, comma separated, each in " + range_text(1, kMaxTiles))
+      ->capture_default_str();
   cmd->add_option("--scans", opts->scans, "Timed scans per tile count (after a warm-up)")
       ->capture_default_str()
-      ->check(CLI::Range(1, 55));
-  cmd->add_option("--filters", opts->filters, "Filters (comma separated)")
-      ->delimiter(',')
+      ->check(integer_in(1, 55));
+  cmd->add_option("--filters", opts->filters, "Filters (comma separated): " + filter_names())
       ->capture_default_str();
   cmd->add_option("--threads", opts->threads, "Threads per filter")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--seed", opts->seed, "Simulation seed")->capture_default_str();
+      ->check(integer_in(1, kMaxThreads));
+  cmd->add_option("--seed", opts->seed, "Simulation seed")
+      ->capture_default_str()
+      ->check(integer_in(0, kMaxUint64));
   cmd->add_option("--min-time", opts->min_time,
                   "Rerun a tile count (new filter, same measurements) until its runs take this many seconds; "
                   "the median and p90 are over all their timed scans")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
-  cmd->add_option("--out", opts->out, "Write the rows as JSON to this file (and the figure next to it)");
+      ->check(number_in(0.0, true, 3600.0));
+  cmd->add_option("--out", opts->out, "Write the rows as JSON to this file (and the figure next to it)")
+      ->check(non_empty_path());
   cmd->add_flag("!--no-figure", opts->figure, "Do not draw the time-per-scan figure");
   cmd->callback([opts] {
     TiledBenchOptions options;
-    options.tiles = opts->tiles;
+    options.tiles.clear();
+    for (const std::uint64_t tiles : parse_integer_list("--tiles", opts->tiles, 1, kMaxTiles))
+      options.tiles.push_back(static_cast<int>(tiles));
     options.scans = opts->scans;
     options.threads = opts->threads;
     options.seed = opts->seed;
     options.min_seconds = opts->min_time;
     options.filters.clear();
-    for (const auto& name : opts->filters) options.filters.push_back(parse_filter_kind(name));
+    const std::vector<std::string> filters = split_list("--filters", opts->filters);
+    for (const auto& name : filters) options.filters.push_back(parse_filter_kind(name));
+    const std::filesystem::path out(opts->out);
+    const std::filesystem::path dir = out.parent_path().empty() ? "." : out.parent_path();
+    if (!opts->out.empty()) {
+      check_output_file(out);
+      if (opts->figure)
+        for (const char* name : {"bench.dat", "bench.gp", "bench.png", "bench.svg"})
+          check_output_file(dir / name);
+    }
     const std::vector<TiledBenchRow> rows = run_tiled_benchmark(options);
     print_table(std::cout, rows);
     if (opts->out.empty()) return;
-    const std::filesystem::path out(opts->out);
-    if (out.has_parent_path()) std::filesystem::create_directories(out.parent_path());
-    write_file_atomically(out, rows_json(rows));
-    if (opts->figure) write_figure(out.parent_path().empty() ? "." : out.parent_path(), rows, opts->filters);
+    // The JSON and the figure's files are replaced together.
+    StagedFiles files;
+    files.stage(out, rows_json(rows));
+    if (opts->figure) {
+      const FigureFiles figure = bench_figure(rows, filters);
+      const FigureOutcome outcome = render_figures(figure);
+      stage_figures(files, dir, figure, outcome);
+      if (!outcome.drawn)
+        std::cerr << "imfphd: figure not drawn: " << outcome.note << '\n';
+      else if (stderr_is_terminal())
+        std::cerr << "figure: " << (dir / "bench.png").string() << '\n';
+    }
+    files.commit();
   });
 }
 

@@ -10,6 +10,7 @@
 #include "imfphd/io/truth_csv.hpp"
 #include "imfphd/metrics/run_metrics.hpp"
 #include "metrics_csv.hpp"
+#include "option_checks.hpp"
 #include "scenario_source.hpp"
 
 namespace imfphd::cli {
@@ -28,18 +29,39 @@ struct EvalOptions {
 
 void add_eval_command(CLI::App& app) {
   auto opts = std::make_shared<EvalOptions>();
-  auto* cmd = app.add_subcommand("eval", "Score estimates against truth: OSPA and GOSPA per scan and their means");
-  cmd->add_option("--truth", opts->truth, "Truth (truth.csv: k,id,px,vx,py,vy)")->required();
-  cmd->add_option("--est", opts->est, "Estimates (est.csv; only k,px,py are needed)")->required();
-  cmd->add_option("--c", opts->c, "OSPA/GOSPA cut-off c")->capture_default_str()->check(CLI::PositiveNumber);
-  cmd->add_option("--p", opts->p, "OSPA/GOSPA order p (>= 1)")->capture_default_str()->check(CLI::Range(1.0, 1e6));
-  cmd->add_option("--out", opts->out, "Per-scan metrics CSV (default: next to --est, named <est>.metrics.csv)");
+  auto* cmd =
+      app.add_subcommand("eval", "Score estimates against truth: OSPA and GOSPA per scan and their means");
+  cmd->add_option("--truth", opts->truth, "Truth (truth.csv: k,id,px,vx,py,vy)")
+      ->required()
+      ->check(non_empty_path());
+  cmd->add_option("--est", opts->est, "Estimates (est.csv; only k,px,py are needed)")
+      ->required()
+      ->check(non_empty_path());
+  cmd->add_option("--c", opts->c, "OSPA/GOSPA cut-off c")
+      ->capture_default_str()
+      ->check(number_in(0.0, false));
+  cmd->add_option("--p", opts->p, "OSPA/GOSPA order p")
+      ->capture_default_str()
+      ->check(number_in(1.0, true, 1e6));
+  cmd->add_option("--out", opts->out,
+                  "Per-scan metrics CSV, columns k,ospa,ospa_loc,ospa_card,gospa,gospa_loc,gospa_missed,"
+                  "gospa_false,card_true,card_est (default: next to --est, named <est>.metrics.csv)")
+      ->check(non_empty_path());
   auto* scans = cmd->add_option("--scans", opts->scans, "Number of scans K (default: the scenario's)")
-                    ->check(CLI::PositiveNumber);
+                    ->check(integer_in(1, kMaxScans));
   cmd->add_option("--scenario", opts->scenario, "Scenario giving K when --scans is not set")
       ->capture_default_str()
+      ->check(non_empty_path())
       ->excludes(scans);
   cmd->callback([opts] {
+    std::filesystem::path out = opts->out;
+    if (out.empty()) out = std::filesystem::path(opts->est).replace_extension(".metrics.csv");
+    check_output_file(out);
+    reject_same_file(opts->out.empty() ? "the default output" : "--out", out, "--truth", opts->truth);
+    reject_same_file(opts->out.empty() ? "the default output" : "--out", out, "--est", opts->est);
+    if (opts->scans == 0)
+      reject_same_file(opts->out.empty() ? "the default output" : "--out", out, "--scenario",
+                       scenario_file(opts->scenario));
     const int K = opts->scans > 0 ? opts->scans : load_scenario(opts->scenario).scans;
     const Truth truth = read_truth_csv(opts->truth, K);
     const EstimateHistory estimates = read_estimates_csv(opts->est, K);
@@ -47,8 +69,6 @@ void add_eval_command(CLI::App& app) {
     params.c = opts->c;
     params.p = opts->p;
     const RunMetrics metrics = evaluate_run(truth, estimates, params);
-    std::filesystem::path out = opts->out;
-    if (out.empty()) out = std::filesystem::path(opts->est).replace_extension(".metrics.csv");
     write_file_atomically(out, [&](std::ostream& os) { write_scan_metrics_csv(os, metrics); });
     std::cout << std::setprecision(6) << "scans " << K << "  c " << opts->c << "  p " << opts->p << '\n'
               << "mean OSPA  " << metrics.mean.ospa << "  (localisation " << metrics.mean.ospa_localisation

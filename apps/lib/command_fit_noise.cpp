@@ -7,6 +7,7 @@
 #include "imfphd/io/samples_csv.hpp"
 #include "imfphd/io/scenario_toml.hpp"
 #include "imfphd/noise/mixture_fit.hpp"
+#include "option_checks.hpp"
 
 namespace imfphd::cli {
 
@@ -22,16 +23,21 @@ struct FitNoiseOptions {
 
 void add_fit_noise_command(CLI::App& app) {
   auto opts = std::make_shared<FitNoiseOptions>();
-  auto* cmd = app.add_subcommand("fit-noise", "Fit a Gaussian mixture to noise samples (EM, BIC) and print it as TOML");
-  cmd->add_option("FILE", opts->samples, "Samples CSV: one column per measurement axis")->required();
+  auto* cmd = app.add_subcommand("fit-noise",
+                                 "Fit a Gaussian mixture to noise samples (EM, BIC) and print it as TOML");
+  cmd->add_option("FILE", opts->samples, "Samples CSV: one column per measurement axis")
+      ->required()
+      ->check(non_empty_path());
   auto* fixed = cmd->add_option("--components", opts->components, "Number of components L")
-                    ->check(CLI::PositiveNumber);
+                    ->check(integer_in(1, kMaxComponents));
   cmd->add_option("--max-components", opts->max_components, "Largest L tried when BIC chooses")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber)
+      ->check(integer_in(1, kMaxComponents))
       ->excludes(fixed);
   cmd->add_flag("--zero-mean", opts->zero_mean, "Fix every component's mean at zero");
-  cmd->add_option("--seed", opts->seed, "Seed of the k-means++ initialisation")->capture_default_str();
+  cmd->add_option("--seed", opts->seed, "Seed of the k-means++ initialisation")
+      ->capture_default_str()
+      ->check(integer_in(0, kMaxUint64));
   cmd->callback([opts] {
     const Matrix samples = read_samples_csv(opts->samples);
     MixtureFitOptions fit_options;
@@ -42,9 +48,10 @@ void add_fit_noise_command(CLI::App& app) {
     const MixtureFit fit = fit_mixture(samples, fit_options);
     std::cout << std::setprecision(10) << "# fitted to " << samples.rows() << " samples of dimension "
               << samples.cols() << " from " << opts->samples << "\n"
-              << "# components " << fit.mixture.size() << ", log-likelihood " << fit.log_likelihood << ", BIC "
-              << fit.bic << (fit.converged ? "" : " (EM did not converge)") << "\n";
-    for (const auto& [L, bic] : fit.bic_by_components) std::cout << "# BIC with " << L << " components: " << bic << "\n";
+              << "# components " << fit.mixture.size() << ", log-likelihood " << fit.log_likelihood
+              << ", BIC " << fit.bic << (fit.converged ? "" : " (EM did not converge)") << "\n";
+    for (const auto& [L, bic] : fit.bic_by_components)
+      std::cout << "# BIC with " << L << " components: " << bic << "\n";
     std::cout << noise_mixture_to_toml(fit.mixture);
   });
 }

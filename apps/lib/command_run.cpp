@@ -10,7 +10,10 @@
 //   figures/*.dat, *.gp, *.png, *.svg
 // Interrupted (SIGINT, SIGTERM): the workers finish the runs they are on; when at least one run has
 // completed, every file above is written for the completed runs and the summaries say INTERRUPTED
-// ("interrupted": true); the exit status is 130. All files are written atomically.
+// ("interrupted": true); the exit status is 130. The files are staged and replaced together, so a
+// failure leaves the folder as it was; the output paths are checked before the experiment starts.
+// run_info.json lists the files written; a later run into the folder removes those it does not
+// rewrite (an old filter's folder, figures not drawn this time), and no file it did not write.
 #include <chrono>
 #include <csignal>
 #include <filesystem>
@@ -23,7 +26,9 @@
 #include "figures.hpp"
 #include "imfphd/core/error.hpp"
 #include "imfphd/experiment/monte_carlo.hpp"
+#include "imfphd/io/atomic_file.hpp"
 #include "interrupt.hpp"
+#include "option_checks.hpp"
 #include "progress.hpp"
 #include "run_report.hpp"
 #include "scenario_source.hpp"
@@ -36,8 +41,8 @@ struct RunOptions {
   std::size_t runs = 200;
   std::size_t threads = 0;
   std::uint64_t seed = 1;
-  std::vector<std::string> filters;
-  std::vector<std::size_t> smc_particles;
+  std::string filters;
+  std::string smc_particles;
   double c = 20.0;
   double p = 1.0;
   std::string out = "out/run";
@@ -46,14 +51,29 @@ struct RunOptions {
 
 constexpr int kInterruptedStatus = 130;
 
+// The names run_experiment gives its entries (FilterSummary::name): a filter's name, or
+// smc-phd-rho<N> for each value of a particle sweep.
+std::vector<std::string> entry_names(const ExperimentOptions& options) {
+  std::vector<std::string> names;
+  for (const FilterKind kind : options.filters.empty() ? all_filter_kinds() : options.filters) {
+    if (kind == FilterKind::kSmcPhd && !options.smc_particles.empty()) {
+      for (const std::size_t rho : options.smc_particles)
+        names.push_back(std::string(filter_name(kind)) + "-rho" + std::to_string(rho));
+    } else {
+      names.emplace_back(filter_name(kind));
+    }
+  }
+  return names;
+}
+
 void print_table(const ExperimentResult& result) {
   std::cout << std::left << std::setw(20) << "filter" << std::right << std::setw(11) << "mean OSPA"
             << std::setw(12) << "mean GOSPA" << std::setw(12) << "card. err." << std::setw(13)
             << "ms per scan" << '\n';
   for (const FilterSummary& f : result.filters)
-    std::cout << std::left << std::setw(20) << f.name << std::right << std::fixed
-              << std::setprecision(3) << std::setw(11) << f.mean.ospa << std::setw(12) << f.mean.gospa
-              << std::setw(12) << f.cardinality_error << std::setw(13) << f.ms_per_scan << '\n';
+    std::cout << std::left << std::setw(20) << f.name << std::right << std::fixed << std::setprecision(3)
+              << std::setw(11) << f.mean.ospa << std::setw(12) << f.mean.gospa << std::setw(12)
+              << f.cardinality_error << std::setw(13) << f.ms_per_scan << '\n';
   std::cout << std::defaultfloat;
 }
 }  // namespace
@@ -64,55 +84,74 @@ void add_run_command(CLI::App& app) {
                                  "The paper's experiment: Monte Carlo comparison of the filters by OSPA and "
                                  "GOSPA, with a summary table and figures");
   cmd->add_option("--scenario", opts->scenario, "Embedded scenario (paper) or TOML file")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(non_empty_path());
   cmd->add_option("--runs", opts->runs, "Monte Carlo runs")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(integer_in(1, kMaxRuns));
   cmd->add_option("--threads", opts->threads,
                   "Worker threads (default: hardware concurrency, " +
                       std::to_string(std::thread::hardware_concurrency()) + ")")
-      ->check(CLI::PositiveNumber);
+      ->check(integer_in(1, kMaxThreads));
   cmd->add_option("--seed", opts->seed, "Master seed (run i draws from a seed derived from it and i)")
-      ->capture_default_str();
-  cmd->add_option("--filters", opts->filters, "Comma-separated filters (default: all): " + filter_names())
-      ->delimiter(',');
-  cmd->add_option("--smc-particles", opts->smc_particles,
-                  "Particle sweep for smc-phd: particles per expected target, comma separated "
-                  "(e.g. 1000,10000,100000); each value is its own entry smc-phd-rho<N>")
-      ->delimiter(',')
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--c", opts->c, "OSPA/GOSPA cut-off c")->capture_default_str()->check(CLI::PositiveNumber);
-  cmd->add_option("--p", opts->p, "OSPA/GOSPA order p (>= 1)")
       ->capture_default_str()
-      ->check(CLI::Range(1.0, 1e6));
-  cmd->add_option("--out", opts->out, "Output folder (created if missing)")->capture_default_str();
+      ->check(integer_in(0, kMaxUint64));
+  auto* filters = cmd->add_option("--filters", opts->filters,
+                                  "Comma-separated filters (default: all): " + filter_names());
+  auto* particles =
+      cmd->add_option("--smc-particles", opts->smc_particles,
+                      "Particle sweep for smc-phd: particles per expected target, comma separated, each in " +
+                          range_text(1, kMaxSmcParticles) +
+                          " (e.g. 1000,10000,100000); each value is its own entry smc-phd-rho<N>");
+  cmd->add_option("--c", opts->c, "OSPA/GOSPA cut-off c")
+      ->capture_default_str()
+      ->check(number_in(0.0, false));
+  cmd->add_option("--p", opts->p, "OSPA/GOSPA order p")
+      ->capture_default_str()
+      ->check(number_in(1.0, true, 1e6));
+  cmd->add_option("--out", opts->out,
+                  "Output folder (created if missing; files of an earlier run there that this run does not "
+                  "rewrite are removed)")
+      ->capture_default_str()
+      ->check(non_empty_path());
   cmd->add_flag("--no-figures", opts->no_figures,
                 "Write the figures' data and scripts but do not run gnuplot");
   cmd->footer(
       "Writes into --out: summary.md, summary.json, run_info.json, timing.csv, fitted_noise.toml, "
       "<filter>/per_scan.csv, first_run/{truth,meas}.csv, first_run/<filter>/est.csv and figures/ "
-      "(.dat, .gp, .png, .svg). Ctrl-C stops after the runs in progress, writes the completed runs' "
+      "(.dat, .gp, .png, .svg), all replaced together; run_info.json lists them, and a later run into "
+      "the folder removes those it does not rewrite (never other files). Ctrl-C stops after the runs in "
+      "progress, writes the completed runs' "
       "results marked as interrupted, and exits with status 130.");
-  cmd->callback([opts] {
+  cmd->callback([opts, filters, particles] {
     ExperimentOptions options;
     options.runs = opts->runs;
     options.seed = opts->seed;
     options.threads = opts->threads;
     options.metrics.c = opts->c;
     options.metrics.p = opts->p;
-    options.smc_particles = opts->smc_particles;
-    for (const auto& name : opts->filters) {
-      const FilterKind kind = parse_filter_kind(name);
-      for (const FilterKind seen : options.filters)
-        if (seen == kind) throw InvalidArgument("filter '" + name + "' is listed twice in --filters");
-      options.filters.push_back(kind);
-    }
-    if (!opts->smc_particles.empty() && !options.filters.empty() &&
-        std::find(options.filters.begin(), options.filters.end(), FilterKind::kSmcPhd) == options.filters.end())
+    if (particles->count() > 0)
+      for (const std::uint64_t rho :
+           parse_integer_list("--smc-particles", opts->smc_particles, 1, kMaxSmcParticles))
+        options.smc_particles.push_back(rho);
+    if (filters->count() > 0)
+      for (const std::string& name : split_list("--filters", opts->filters))
+        options.filters.push_back(parse_filter_kind(name));
+    if (!options.smc_particles.empty() && !options.filters.empty() &&
+        std::find(options.filters.begin(), options.filters.end(), FilterKind::kSmcPhd) ==
+            options.filters.end())
       throw InvalidArgument("--smc-particles needs smc-phd in --filters");
-    const Scenario scenario = load_scenario(opts->scenario);
+
+    // Check every output path now rather than after a long experiment.
     const std::filesystem::path dir(opts->out);
-    std::filesystem::create_directories(dir);
+    std::error_code ec;
+    if (std::filesystem::exists(dir, ec) && !std::filesystem::is_directory(dir, ec))
+      throw CLI::ValidationError("--out", "'" + opts->out + "' exists and is not a folder");
+    for (const auto& path : run_output_files(dir, entry_names(options))) {
+      check_output_file(path);
+      reject_same_file("--out", path, "--scenario", scenario_file(opts->scenario));
+    }
+    const Scenario scenario = load_scenario(opts->scenario);
 
     const InterruptGuard interrupt;
     ProgressLine progress(options.runs, std::cerr, stderr_is_terminal());
@@ -139,17 +178,24 @@ void add_run_command(CLI::App& app) {
       std::cerr << "imfphd: interrupted (" << signal_name << ") before any run completed; nothing written\n";
       throw CLI::RuntimeError(kInterruptedStatus);
     }
-    write_run_data(dir, result, scenario);
+    StagedFiles files;
+    stage_run_data(files, dir, result, scenario);
+    const FigureFiles figures = experiment_figures(result);
+    FigureOutcome drawn;
     if (opts->no_figures) {
-      context.figures_note = "--no-figures was given; the data and scripts are in figures/";
-      write_figures(dir / "figures", result, false);
+      drawn.note = "--no-figures was given; the data and scripts are in figures/";
     } else {
-      const FigureOutcome figures = write_figures(dir / "figures", result);
-      context.figures = figures.drawn;
-      context.figures_note = figures.note;
-      if (!figures.drawn) std::cerr << "imfphd: figures skipped: " << figures.note << '\n';
+      drawn = render_figures(figures);
+      if (!drawn.drawn) std::cerr << "imfphd: figures skipped: " << drawn.note << '\n';
     }
-    write_run_summaries(dir, scenario, result, context);
+    context.figures = drawn.drawn;
+    context.figures_note = drawn.note;
+    stage_figures(files, dir / "figures", figures, drawn);
+    stage_run_summaries(files, dir, scenario, result, context);
+    const std::vector<std::string> previous = previous_run_files(dir);
+    files.commit();
+    for (const std::string& failure : remove_stale_run_files(dir, previous, context.files))
+      std::cerr << "imfphd: warning: cannot remove the earlier run's " << failure << '\n';
 
     print_table(result);
     std::cout << result.runs_completed << " runs, " << std::fixed << std::setprecision(1)

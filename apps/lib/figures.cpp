@@ -4,12 +4,18 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <cerrno>
+#include <cmath>
 #include <cstdlib>
-#include <map>
+#include <cstring>
+#include <fstream>
 #include <iomanip>
+#include <limits>
+#include <map>
 #include <sstream>
+#include <stdexcept>
 #include <vector>
 
 #include "imfphd/io/atomic_file.hpp"
@@ -120,9 +126,68 @@ std::string filter_colour(std::size_t i) {
   return kColours[i % (sizeof kColours / sizeof kColours[0])];
 }
 
-// Runs `program args...` with `dir` as its working directory; returns its exit status (-1 when it
-// could not be started or died from a signal).
-int run_in(const fs::path& dir, const fs::path& program, const std::vector<std::string>& args) {
+// A fresh folder under the system's temporary directory, removed with everything in it.
+class ScratchFolder {
+ public:
+  ScratchFolder() {
+    std::string pattern = (fs::temp_directory_path() / "imfphd-figures-XXXXXX").string();
+    if (::mkdtemp(pattern.data()) == nullptr)
+      throw std::runtime_error("cannot create a scratch folder for the figures in " +
+                               fs::temp_directory_path().string() + " (" + std::strerror(errno) + ")");
+    path_ = pattern;
+  }
+  ~ScratchFolder() {
+    std::error_code ignored;
+    fs::remove_all(path_, ignored);
+  }
+  ScratchFolder(const ScratchFolder&) = delete;
+  ScratchFolder& operator=(const ScratchFolder&) = delete;
+  const fs::path& path() const { return path_; }
+
+ private:
+  fs::path path_;
+};
+
+std::string read_all(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+// Up to `count` non-empty lines of `text`, joined by " / ".
+std::string first_lines(const std::string& text, std::size_t count) {
+  std::istringstream lines(text);
+  std::string out;
+  for (std::string line; count > 0 && std::getline(lines, line);) {
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    out += (out.empty() ? "" : " / ") + line;
+    --count;
+  }
+  return out;
+}
+
+// The tradeoff figure's x axis (ms per scan): logarithmic when every time is positive, with a range
+// of a factor 2 either side when all times are equal (gnuplot cannot autoscale a single x value).
+std::string tradeoff_x_axis(const ExperimentResult& result) {
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (const FilterSummary& f : result.filters) {
+    lo = std::min(lo, f.ms_per_scan);
+    hi = std::max(hi, f.ms_per_scan);
+  }
+  if (!(lo > 0.0) || !std::isfinite(hi)) return "set offsets graph 0.1, graph 0.1, 0, 0\n";
+  if (hi <= lo * (1.0 + 1e-9)) {
+    std::ostringstream out;
+    out << std::setprecision(9) << "set logscale x\nset xrange [" << lo / 2.0 << ":" << hi * 2.0 << "]\n";
+    return out.str();
+  }
+  return "set logscale x\nset offsets graph 0.1, graph 0.1, 0, 0\n";
+}
+
+// Runs `program args...` with `dir` as its working directory and its standard error going to
+// `err`; returns its exit status (-1 when it could not be started or died from a signal).
+int run_in(const fs::path& dir, const fs::path& program, const std::vector<std::string>& args,
+           const fs::path& err) {
   std::vector<std::string> storage;
   storage.push_back(program.string());
   storage.insert(storage.end(), args.begin(), args.end());
@@ -137,6 +202,8 @@ int run_in(const fs::path& dir, const fs::path& program, const std::vector<std::
       ::dup2(null, STDIN_FILENO);
       ::dup2(null, STDOUT_FILENO);
     }
+    const int log = ::open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0600);
+    ::dup2(log >= 0 ? log : null, STDERR_FILENO);
     if (::chdir(dir.c_str()) != 0) ::_exit(126);
     ::execv(argv[0], argv.data());
     ::_exit(127);
@@ -163,42 +230,44 @@ std::optional<fs::path> find_program(const std::string& name) {
   return std::nullopt;
 }
 
-FigureOutcome write_figures(const fs::path& dir, const ExperimentResult& result, bool render) {
-  fs::create_directories(dir);
-  write_file_atomically(dir / "truth.dat", truth_dat(result.first_run.truth));
-  write_file_atomically(dir / "meas.dat", measurements_dat(result.first_run.measurements));
-  write_file_atomically(dir / "ospa.dat", per_scan_dat(result, false));
-  write_file_atomically(dir / "cardinality.dat", per_scan_dat(result, true));
+FigureFiles experiment_figures(const ExperimentResult& result) {
+  FigureFiles figures;
+  const auto add = [&figures](const std::string& name, std::string content) {
+    figures.files.emplace_back(name, std::move(content));
+  };
+  add("truth.dat", truth_dat(result.first_run.truth));
+  add("meas.dat", measurements_dat(result.first_run.measurements));
+  add("ospa.dat", per_scan_dat(result, false));
+  add("cardinality.dat", per_scan_dat(result, true));
 
   const std::string truth_plot =
       "'truth.dat' using 2:3 with lines lw 2 lc rgb \"black\" title \"true trajectories\", "
       "'truth.dat' every ::0::0 using 2:3 with points pt 7 ps 1.2 lc rgb \"black\" "
       "title \"birth\"";
-  write_file_atomically(
-      dir / "trajectories.gp",
-      gnuplot_script("trajectories", "true trajectories with the measurements of the first run",
-             "set title \"True trajectories and the measurements of run 1\"\n"
-             "set xlabel \"x\"\nset ylabel \"y\"\nset size ratio -1\n"
-             "plot 'meas.dat' using 2:3 with points pt 7 ps 0.3 lc rgb \"#9e9e9e\" title \"measurements\", " +
-                 truth_plot + "\n"));
+  add("trajectories.gp",
+      gnuplot_script(
+          "trajectories", "true trajectories with the measurements of the first run",
+          "set title \"True trajectories and the measurements of run 1\"\n"
+          "set xlabel \"x\"\nset ylabel \"y\"\nset size ratio -1\n"
+          "plot 'meas.dat' using 2:3 with points pt 7 ps 0.3 lc rgb \"#9e9e9e\" title \"measurements\", " +
+              truth_plot + "\n"));
 
-  std::vector<std::string> names = {"trajectories"};
+  figures.names = {"trajectories"};
   if (!result.filters.empty()) {
     // The paper's figure shows IMF-GM-PHD; fall back to the first filter when it did not run.
     const FilterSummary* shown = &result.filters.front();
     for (const FilterSummary& f : result.filters)
       if (f.kind == FilterKind::kImfGmPhd) shown = &f;
     const std::string name(filter_name(shown->kind));
-    write_file_atomically(dir / "estimates.dat", estimates_dat(shown->first_run_estimates, shown->kind));
-    write_file_atomically(
-        dir / "estimates.gp",
+    add("estimates.dat", estimates_dat(shown->first_run_estimates, shown->kind));
+    add("estimates.gp",
         gnuplot_script("estimates", name + " position estimates over the truth (first run)",
-               "set title \"" + name +
-                   " position estimates, run 1\"\n"
-                   "set xlabel \"x\"\nset ylabel \"y\"\nset size ratio -1\n"
-                   "plot " +
-                   truth_plot + ", 'estimates.dat' using 2:3 with points pt 6 ps 0.9 lc rgb \"" +
-                   filter_colour(0) + "\" title \"" + name + " estimates\"\n"));
+                       "set title \"" + name +
+                           " position estimates, run 1\"\n"
+                           "set xlabel \"x\"\nset ylabel \"y\"\nset size ratio -1\n"
+                           "plot " +
+                           truth_plot + ", 'estimates.dat' using 2:3 with points pt 6 ps 0.9 lc rgb \"" +
+                           filter_colour(0) + "\" title \"" + name + " estimates\"\n"));
     std::string ospa = "set title \"Mean OSPA per scan over " + std::to_string(result.runs_completed) +
                        " runs (c = " + short_number(result.metrics.c) +
                        ", p = " + short_number(result.metrics.p) +
@@ -214,12 +283,10 @@ FigureOutcome write_figures(const fs::path& dir, const ExperimentResult& result,
       ospa += (i > 0 ? ", " : "") + std::string("'ospa.dat' using 1:") + std::to_string(i + 2) + style;
       card += ", 'cardinality.dat' using 1:" + std::to_string(i + 3) + style;
     }
-    write_file_atomically(dir / "ospa.gp",
-                          gnuplot_script("ospa", "mean OSPA per scan for every filter", ospa + "\n"));
-    write_file_atomically(
-        dir / "cardinality.gp",
+    add("ospa.gp", gnuplot_script("ospa", "mean OSPA per scan for every filter", ospa + "\n"));
+    add("cardinality.gp",
         gnuplot_script("cardinality", "mean cardinality per scan, true and estimated", card + "\n"));
-    names.insert(names.end(), {"estimates", "ospa", "cardinality"});
+    figures.names.insert(figures.names.end(), {"estimates", "ospa", "cardinality"});
 
     // Accuracy against cost: the paper's argument in one picture. Block 0: the Gaussian-mixture
     // filters (points); block 1: smc-phd at each particle count (a line through the sweep).
@@ -233,50 +300,71 @@ FigureOutcome write_figures(const fs::path& dir, const ExperimentResult& result,
         }
       tradeoff += "\n\n";
     }
-    write_file_atomically(dir / "tradeoff.dat", tradeoff);
+    add("tradeoff.dat", tradeoff);
     bool any_particles = false;
-    for (const FilterSummary& f : result.filters) any_particles = any_particles || f.kind == FilterKind::kSmcPhd;
+    for (const FilterSummary& f : result.filters)
+      any_particles = any_particles || f.kind == FilterKind::kSmcPhd;
     std::string plot = "set title \"Accuracy against cost over " + std::to_string(result.runs_completed) +
-                       " runs\"\nset xlabel \"ms per scan\"\nset ylabel \"mean OSPA\"\n"
-                       "set logscale x\nset yrange [0:*]\nset offsets graph 0.1, graph 0.1, 0, 0\n"
+                       " runs\"\nset xlabel \"ms per scan\"\nset ylabel \"mean OSPA\"\n" +
+                       tradeoff_x_axis(result) +
+                       "set yrange [0:*]\n"
                        "plot 'tradeoff.dat' index 0 using 1:2 with points pt 7 ps 1.5 lc rgb \"#1b9e77\" "
                        "title \"Gaussian-mixture filters\", "
                        "'' index 0 using 1:2:3 with labels offset 0,1 notitle";
     if (any_particles)
-      plot += ", '' index 1 using 1:2 with linespoints lw 2 pt 5 lc rgb \"#d95f02\" title \"smc-phd\", "
-              "'' index 1 using 1:2:3 with labels offset 0,-1 notitle";
-    write_file_atomically(dir / "tradeoff.gp",
-                          gnuplot_script("tradeoff", "accuracy (mean OSPA) against time per scan", plot + "\n"));
-    names.push_back("tradeoff");
+      plot +=
+          ", '' index 1 using 1:2 with linespoints lw 2 pt 5 lc rgb \"#d95f02\" title \"smc-phd\", "
+          "'' index 1 using 1:2:3 with labels offset 0,-1 notitle";
+    add("tradeoff.gp", gnuplot_script("tradeoff", "accuracy (mean OSPA) against time per scan", plot + "\n"));
+    figures.names.push_back("tradeoff");
   }
-
-  if (!render) return {false, "rendering was not asked for; the data and scripts are in " + dir.string()};
-  return render_figures(dir, names);
+  return figures;
 }
 
-FigureOutcome render_figures(const fs::path& dir, const std::vector<std::string>& names) {
+std::vector<std::string> experiment_figure_file_names() {
+  std::vector<std::string> names = {"truth.dat",       "meas.dat",      "ospa.dat",
+                                    "cardinality.dat", "estimates.dat", "tradeoff.dat"};
+  for (const char* figure : {"trajectories", "estimates", "ospa", "cardinality", "tradeoff"})
+    for (const char* extension : {".gp", ".png", ".svg"}) names.push_back(figure + std::string(extension));
+  return names;
+}
+
+FigureOutcome render_figures(const FigureFiles& figures) {
   FigureOutcome outcome;
   const auto gnuplot = find_program("gnuplot");
   if (!gnuplot) {
-    outcome.note = "gnuplot was not found on PATH (install gnuplot-nox); the scripts are in " + dir.string();
+    outcome.note = "gnuplot was not found on PATH (install gnuplot-nox); the data and scripts are written";
     return outcome;
   }
-  for (const std::string& name : names) {
-    const std::string temp = "." + name + ".tmp";
-    const int status = run_in(dir, *gnuplot, {"-e", "outbase='" + temp + "'", name + ".gp"});
+  const ScratchFolder scratch;
+  for (const auto& [name, content] : figures.files) {
+    std::ofstream out(scratch.path() / name, std::ios::binary);
+    out << content;
+    if (!out.flush()) throw std::runtime_error("cannot write " + (scratch.path() / name).string());
+  }
+  const fs::path log = scratch.path() / "gnuplot.err";
+  for (const std::string& name : figures.names) {
+    const int status = run_in(scratch.path(), *gnuplot, {name + ".gp"}, log);
     std::error_code ec;
-    if (status != 0 || !fs::is_regular_file(dir / (temp + ".png"), ec) ||
-        !fs::is_regular_file(dir / (temp + ".svg"), ec)) {
-      fs::remove(dir / (temp + ".png"), ec);
-      fs::remove(dir / (temp + ".svg"), ec);
-      outcome.note = "gnuplot failed on " + (dir / (name + ".gp")).string();
+    if (status != 0 || !fs::is_regular_file(scratch.path() / (name + ".png"), ec) ||
+        !fs::is_regular_file(scratch.path() / (name + ".svg"), ec)) {
+      outcome.note = "gnuplot failed on " + name + ".gp";
+      const std::string messages = first_lines(read_all(log), 3);
+      if (!messages.empty()) outcome.note += ": " + messages;
+      outcome.images.clear();
       return outcome;
     }
-    fs::rename(dir / (temp + ".png"), dir / (name + ".png"));
-    fs::rename(dir / (temp + ".svg"), dir / (name + ".svg"));
+    for (const char* extension : {".png", ".svg"})
+      outcome.images.emplace_back(name + extension, read_all(scratch.path() / (name + extension)));
   }
   outcome.drawn = true;
   return outcome;
+}
+
+void stage_figures(StagedFiles& files, const fs::path& dir, const FigureFiles& figures,
+                   const FigureOutcome& outcome) {
+  for (const auto& [name, content] : figures.files) files.stage(dir / name, content);
+  for (const auto& [name, content] : outcome.images) files.stage(dir / name, content);
 }
 
 }  // namespace imfphd::cli

@@ -6,15 +6,25 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "imfphd/experiment/monte_carlo.hpp"
+#include "imfphd/io/atomic_file.hpp"
 
 namespace imfphd::cli {
 
+// Data files and gnuplot scripts by file name, and the figures to draw from them: NAME.gp renders
+// NAME.png and NAME.svg.
+struct FigureFiles {
+  std::vector<std::pair<std::string, std::string>> files;  // file name, content
+  std::vector<std::string> names;
+};
+
 struct FigureOutcome {
   bool drawn = false;  // every PNG and SVG was rendered
-  std::string note;    // what went wrong when not
+  std::string note;    // what went wrong when not (with gnuplot's own messages when it failed)
+  std::vector<std::pair<std::string, std::string>> images;  // file name, content; empty when not drawn
 };
 
 // The executable `name` found on PATH, if any.
@@ -24,13 +34,20 @@ std::optional<std::filesystem::path> find_program(const std::string& name);
 // variable `outbase` may be set with -e to render under another name.
 std::string gnuplot_script(const std::string& name, const std::string& what, const std::string& body);
 
-// Renders dir/NAME.gp for every name with gnuplot (if on PATH), into temporary images renamed into place.
-FigureOutcome render_figures(const std::filesystem::path& dir, const std::vector<std::string>& names);
+// The paper's figures of an experiment (see the top of this file), and the tradeoff figure: mean
+// OSPA against time per scan.
+FigureFiles experiment_figures(const ExperimentResult& result);
 
-// Writes the data and scripts into dir (always), then, when `render` is set, renders each figure with
-// gnuplot if it is on PATH. Images are rendered to temporary names and renamed into place, so none
-// is half-written.
-FigureOutcome write_figures(const std::filesystem::path& dir, const ExperimentResult& result,
-                            bool render = true);
+// Every file name experiment_figures can give, images included (to check an output folder before
+// the experiment runs).
+std::vector<std::string> experiment_figure_file_names();
+
+// Renders every figure with gnuplot (if on PATH) in a scratch folder of its own, which it removes;
+// gnuplot's messages are kept for the note and shown only when it fails. Writes nothing else.
+FigureOutcome render_figures(const FigureFiles& figures);
+
+// Stages the data, the scripts and the rendered images in `dir`.
+void stage_figures(StagedFiles& files, const std::filesystem::path& dir, const FigureFiles& figures,
+                   const FigureOutcome& outcome);
 
 }  // namespace imfphd::cli

@@ -1,10 +1,14 @@
 #include "run_report.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <iomanip>
+#include <iterator>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "figures.hpp"
 #include "imfphd/io/atomic_file.hpp"
 #include "imfphd/io/csv.hpp"
 #include "imfphd/io/estimates_csv.hpp"
@@ -156,6 +160,8 @@ std::string run_info_json(const ExperimentResult& result, const RunContext& cont
   out["interrupted"] = result.cancelled;
   out["figures"] = context.figures;
   if (!context.figures) out["figures_note"] = context.figures_note;
+  // What this run wrote: the next run into the folder removes those of these it does not rewrite.
+  out["files"] = context.files;
   ordered_json timing = ordered_json::array();
   for (const FilterSummary& f : result.filters)
     timing.push_back({{"filter", f.name}, {"ms_per_scan", f.ms_per_scan}});
@@ -183,10 +189,9 @@ std::string summary_markdown(const Scenario& scenario, const ExperimentResult& r
          "|\n";
   out << "|---|---:|---:|---:|---:|---:|---:|\n";
   for (const FilterSummary& f : result.filters)
-    out << "| " << f.name << " | " << readable(f.mean.ospa) << " | "
-        << readable(f.mean.ospa_localisation) << " | " << readable(f.mean.ospa_cardinality) << " | "
-        << readable(f.mean.gospa) << " | " << readable(f.cardinality_error) << " | "
-        << readable(f.ms_per_scan) << " |\n";
+    out << "| " << f.name << " | " << readable(f.mean.ospa) << " | " << readable(f.mean.ospa_localisation)
+        << " | " << readable(f.mean.ospa_cardinality) << " | " << readable(f.mean.gospa) << " | "
+        << readable(f.cardinality_error) << " | " << readable(f.ms_per_scan) << " |\n";
   out << "\nCardinality error is the mean of |estimated - true| number of targets. Time per scan is the "
          "filter's predict, update, reduce and extract, averaged over scans and runs.\n";
 
@@ -225,15 +230,25 @@ std::string summary_markdown(const Scenario& scenario, const ExperimentResult& r
   return out.str();
 }
 
-void write_run_data(const std::filesystem::path& dir, const ExperimentResult& result,
-                    const Scenario& scenario) {
-  namespace fs = std::filesystem;
-  fs::create_directories(dir);
-  for (const FilterSummary& f : result.filters) {
-    fs::create_directories(dir / f.name);
-    write_file_atomically(dir / f.name / "per_scan.csv", per_scan_csv(f));
+std::vector<std::filesystem::path> run_output_files(const std::filesystem::path& dir,
+                                                    const std::vector<std::string>& filter_names) {
+  std::vector<std::filesystem::path> paths;
+  for (const char* name : {"summary.md", "summary.json", "run_info.json", "timing.csv", "fitted_noise.toml"})
+    paths.push_back(dir / name);
+  paths.push_back(dir / "first_run" / "truth.csv");
+  paths.push_back(dir / "first_run" / "meas.csv");
+  for (const std::string& name : filter_names) {
+    paths.push_back(dir / name / "per_scan.csv");
+    paths.push_back(dir / "first_run" / name / "est.csv");
   }
-  write_file_atomically(dir / "fitted_noise.toml", fitted_noise_toml(result.noise_fit, scenario.noise_fit));
+  for (const std::string& name : experiment_figure_file_names()) paths.push_back(dir / "figures" / name);
+  return paths;
+}
+
+void stage_run_data(StagedFiles& files, const std::filesystem::path& dir, const ExperimentResult& result,
+                    const Scenario& scenario) {
+  for (const FilterSummary& f : result.filters) files.stage(dir / f.name / "per_scan.csv", per_scan_csv(f));
+  files.stage(dir / "fitted_noise.toml", fitted_noise_toml(result.noise_fit, scenario.noise_fit));
   std::string timing = "filter,ms_per_scan\n";
   for (const FilterSummary& f : result.filters) {
     timing += f.name;
@@ -241,22 +256,91 @@ void write_run_data(const std::filesystem::path& dir, const ExperimentResult& re
     append_number(timing, f.ms_per_scan);
     timing += '\n';
   }
-  write_file_atomically(dir / "timing.csv", timing);
-  const fs::path first = dir / "first_run";
-  fs::create_directories(first);
-  write_truth_csv(first / "truth.csv", result.first_run.truth);
-  write_measurements_csv(first / "meas.csv", result.first_run.measurements);
-  for (const FilterSummary& f : result.filters) {
-    fs::create_directories(first / f.name);
-    write_estimates_csv(first / f.name / "est.csv", f.first_run_estimates);
-  }
+  files.stage(dir / "timing.csv", timing);
+  const std::filesystem::path first = dir / "first_run";
+  files.stage(first / "truth.csv", [&](std::ostream& out) { write_truth_csv(out, result.first_run.truth); });
+  files.stage(first / "meas.csv",
+              [&](std::ostream& out) { write_measurements_csv(out, result.first_run.measurements); });
+  for (const FilterSummary& f : result.filters)
+    files.stage(first / f.name / "est.csv",
+                [&](std::ostream& out) { write_estimates_csv(out, f.first_run_estimates); });
 }
 
-void write_run_summaries(const std::filesystem::path& dir, const Scenario& scenario,
-                         const ExperimentResult& result, const RunContext& context) {
-  write_file_atomically(dir / "run_info.json", run_info_json(result, context));
-  write_file_atomically(dir / "summary.json", summary_json(scenario, result, context.scenario_source));
-  write_file_atomically(dir / "summary.md", summary_markdown(scenario, result, context));
+void stage_run_summaries(StagedFiles& files, const std::filesystem::path& dir, const Scenario& scenario,
+                         const ExperimentResult& result, RunContext& context) {
+  context.files.clear();
+  for (const std::filesystem::path& target : files.targets())
+    context.files.push_back(target.lexically_relative(dir).generic_string());
+  for (const char* name : {"run_info.json", "summary.json", "summary.md"}) context.files.emplace_back(name);
+  files.stage(dir / "run_info.json", run_info_json(result, context));
+  files.stage(dir / "summary.json", summary_json(scenario, result, context.scenario_source));
+  files.stage(dir / "summary.md", summary_markdown(scenario, result, context));
+}
+
+namespace {
+
+// A name a run writes, relative to its folder: the top-level files, <entry>/per_scan.csv,
+// first_run/{truth,meas}.csv, first_run/<entry>/est.csv, figures/NAME.{dat,gp,png,svg}. Nothing
+// else is ever removed, whatever run_info.json says.
+bool is_run_file_name(const std::string& name) {
+  const std::filesystem::path p(name);
+  if (name.empty() || p.is_absolute() || p.lexically_normal().generic_string() != name) return false;
+  std::vector<std::string> parts;
+  for (const auto& part : p) parts.push_back(part.string());
+  for (const std::string& part : parts)
+    if (part.empty() || part == "." || part == ".." || part.starts_with(".")) return false;
+  const std::string& file = parts.back();
+  if (parts.size() == 1)
+    return file == "summary.md" || file == "summary.json" || file == "run_info.json" ||
+           file == "timing.csv" || file == "fitted_noise.toml";
+  if (parts.size() == 2 && parts[0] == "figures") {
+    const std::string extension = p.extension().string();
+    return extension == ".dat" || extension == ".gp" || extension == ".png" || extension == ".svg";
+  }
+  if (parts.size() == 2 && parts[0] == "first_run") return file == "truth.csv" || file == "meas.csv";
+  if (parts.size() == 2) return file == "per_scan.csv";
+  return parts.size() == 3 && parts[0] == "first_run" && file == "est.csv";
+}
+
+}  // namespace
+
+std::vector<std::string> previous_run_files(const std::filesystem::path& dir) {
+  std::vector<std::string> names;
+  std::ifstream in(dir / "run_info.json", std::ios::binary);
+  if (!in) return names;
+  const ordered_json info = ordered_json::parse(in, nullptr, false);
+  if (info.is_discarded() || !info.is_object() || !info.contains("files") || !info["files"].is_array())
+    return names;
+  for (const auto& entry : info["files"])
+    if (entry.is_string() && is_run_file_name(entry.get<std::string>()))
+      names.push_back(entry.get<std::string>());
+  return names;
+}
+
+std::vector<std::string> remove_stale_run_files(const std::filesystem::path& dir,
+                                                const std::vector<std::string>& previous,
+                                                const std::vector<std::string>& current) {
+  namespace fs = std::filesystem;
+  std::vector<std::string> failed;
+  std::vector<fs::path> folders;
+  for (const std::string& name : previous) {
+    if (std::find(current.begin(), current.end(), name) != current.end()) continue;
+    const fs::path path = dir / name;
+    std::error_code ec;
+    if (!fs::is_regular_file(fs::symlink_status(path, ec))) continue;
+    if (!fs::remove(path, ec) && ec) failed.push_back(path.string() + " (" + ec.message() + ")");
+    for (fs::path folder = fs::path(name).parent_path(); !folder.empty(); folder = folder.parent_path())
+      if (std::find(folders.begin(), folders.end(), folder) == folders.end()) folders.push_back(folder);
+  }
+  // Deepest first; fs::remove leaves a folder that still holds anything.
+  std::sort(folders.begin(), folders.end(), [](const fs::path& a, const fs::path& b) {
+    return std::distance(a.begin(), a.end()) > std::distance(b.begin(), b.end());
+  });
+  for (const fs::path& folder : folders) {
+    std::error_code ec;
+    if (fs::is_directory(fs::symlink_status(dir / folder, ec))) fs::remove(dir / folder, ec);
+  }
+  return failed;
 }
 
 }  // namespace imfphd::cli

@@ -7,14 +7,20 @@
 
 namespace imfphd::cli {
 
-std::vector<std::string> embedded_scenario_names() { return {"paper"}; }
+std::vector<std::string> embedded_scenario_names() {
+  return {"paper"};
+}
 
-Scenario load_scenario(const std::string& name_or_path) {
+Scenario load_scenario(const std::string& name_or_path, const std::string& what) {
   if (name_or_path == "paper") return paper_scenario();
   if (!std::filesystem::exists(name_or_path))
-    throw std::runtime_error("--scenario: '" + name_or_path +
+    throw std::runtime_error(what + ": '" + name_or_path +
                              "' is neither an embedded scenario (paper) nor an existing file");
   return read_scenario_toml(name_or_path);
+}
+
+std::string scenario_file(const std::string& name_or_path) {
+  return name_or_path == "paper" ? "" : name_or_path;
 }
 
 }  // namespace imfphd::cli

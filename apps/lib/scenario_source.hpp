@@ -8,7 +8,12 @@
 namespace imfphd::cli {
 
 std::vector<std::string> embedded_scenario_names();
-// Throws when NAME is neither an embedded scenario nor a readable, valid TOML file.
-Scenario load_scenario(const std::string& name_or_path);
+// Throws when NAME is neither an embedded scenario nor a readable, valid TOML file; the message
+// names `what`, the option or argument NAME came from.
+Scenario load_scenario(const std::string& name_or_path, const std::string& what = "--scenario");
+
+// The scenario file NAME names, or "" for an embedded scenario (for checks that an output does
+// not overwrite it).
+std::string scenario_file(const std::string& name_or_path);
 
 }  // namespace imfphd::cli

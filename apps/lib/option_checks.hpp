@@ -1,0 +1,49 @@
+#pragma once
+// Checks of option values shared by every command: each failure names the option and the bad
+// value, for example `--seed: '-1' is not an integer in 0..18446744073709551615`. The checks run
+// on the text before CLI11 converts it, so nothing is wrapped, saturated or read partly.
+#include <CLI/CLI.hpp>
+#include <cstdint>
+#include <filesystem>
+#include <limits>
+#include <string>
+#include <vector>
+
+namespace imfphd::cli {
+
+// Upper bounds of the counts, stated in each option's help.
+inline constexpr std::uint64_t kMaxRuns = 100'000;
+inline constexpr std::uint64_t kMaxThreads = 1'024;
+inline constexpr std::uint64_t kMaxSmcParticles = 1'000'000;  // per expected target
+inline constexpr std::uint64_t kMaxTiles = 10'000;
+inline constexpr std::uint64_t kMaxComponents = 64;
+inline constexpr std::uint64_t kMaxScans = 1'000'000;
+inline constexpr std::uint64_t kMaxUint64 = std::numeric_limits<std::uint64_t>::max();
+
+// A decimal integer in lo..hi: digits only (no sign, space, fraction or base prefix).
+CLI::Validator integer_in(std::uint64_t lo, std::uint64_t hi);
+
+// A finite decimal number above `lo` (or at least `lo` when `lo_included`) and at most `hi`.
+CLI::Validator number_in(double lo, bool lo_included, double hi = std::numeric_limits<double>::infinity());
+
+// A path that is not the empty string.
+CLI::Validator non_empty_path();
+
+// The items of a comma-separated list, trimmed of spaces and tabs. An empty list, an empty item
+// ("a,,b", "a,") or an item listed twice is a CLI::ValidationError naming `option`.
+std::vector<std::string> split_list(const std::string& option, const std::string& text);
+
+// split_list, then every item an integer in lo..hi (integer_in's message, naming `option`).
+std::vector<std::uint64_t> parse_integer_list(const std::string& option, const std::string& text,
+                                              std::uint64_t lo, std::uint64_t hi);
+
+// "lo..hi" for option help.
+std::string range_text(std::uint64_t lo, std::uint64_t hi);
+
+// Throws CLI::ValidationError when `out` (option `out_option`) is the same file as `in` (option
+// `in_option`): writing would destroy the input. Same file: std::filesystem::equivalent when both
+// exist, otherwise equal weakly_canonical paths. An empty `in` is ignored.
+void reject_same_file(const std::string& out_option, const std::filesystem::path& out,
+                      const std::string& in_option, const std::filesystem::path& in);
+
+}  // namespace imfphd::cli

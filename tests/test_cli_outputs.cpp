@@ -1,0 +1,192 @@
+// What the commands leave on disk and on stderr: all outputs of a command or none, a reused `run`
+// folder without the earlier run's leftovers (and with every file imfphd did not write), notes on
+// stderr only when it is a terminal, and `track` reproducing `run`'s estimates.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "cli_harness.hpp"
+#include "figures.hpp"
+
+namespace imfphd {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::read_text;
+using testing::run_cli;
+using testing::scratch_dir;
+using testing::write_text;
+
+const fs::path kPaperToml = fs::path(IMFPHD_SOURCE_DIR) / "scenarios/paper.toml";
+
+std::string replaced(std::string text, const std::string& from, const std::string& to) {
+  const auto pos = text.find(from);
+  EXPECT_NE(pos, std::string::npos) << from;
+  if (pos != std::string::npos) text.replace(pos, from.size(), to);
+  return text;
+}
+
+// The paper scenario with the true noise (no fit) and few particles: the same checks, faster.
+fs::path quick_scenario(const fs::path& dir) {
+  std::string text = replaced(read_text(kPaperToml), "oracle = false", "oracle = true");
+  text = replaced(text, "particles_per_target = 10000", "particles_per_target = 200");
+  text = replaced(text, "birth_particles_per_component = 5000", "birth_particles_per_component = 100");
+  const auto path = dir / "quick.toml";
+  write_text(path, text);
+  return path;
+}
+
+// Every file under dir, relative and sorted, leaving out the harness's stdout.txt and stderr.txt.
+std::vector<std::string> files_under(const fs::path& dir) {
+  std::vector<std::string> names;
+  for (const auto& entry : fs::recursive_directory_iterator(dir)) {
+    const std::string name = entry.path().lexically_relative(dir).generic_string();
+    if (name != "stdout.txt" && name != "stderr.txt" && name != "quick.toml") names.push_back(name);
+  }
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+bool have_gnuplot() {
+  return cli::find_program("gnuplot").has_value();
+}
+
+TEST(CliOutputs, SimulateReplacesNeitherFileWhenOneCannotBeWritten) {
+  const auto dir = scratch_dir("outputs-simulate");
+  fs::create_directories(dir / "sd" / "meas.csv");
+  write_text(dir / "sd" / "truth.csv", "OLD\n");
+  const auto r = run_cli("simulate --out " + (dir / "sd").string(), dir);
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("meas.csv: it is a directory"), std::string::npos) << r.err;
+  EXPECT_EQ(read_text(dir / "sd" / "truth.csv"), "OLD\n");
+  EXPECT_EQ(files_under(dir / "sd"), (std::vector<std::string>{"meas.csv", "truth.csv"}));
+}
+
+TEST(CliOutputs, RunChecksItsOutputsBeforeTheExperimentAndLeavesTheFolderAlone) {
+  const auto dir = scratch_dir("outputs-run-check");
+  const fs::path scenario = quick_scenario(dir);
+  fs::create_directories(dir / "rr" / "summary.md");
+  auto r = run_cli("run --scenario " + scenario.string() +
+                       " --runs 2 --filters imf-gmphd,gmphd-matched --out " + (dir / "rr").string(),
+                   dir);
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("summary.md: it is a directory"), std::string::npos) << r.err;
+  EXPECT_TRUE(r.out.empty()) << "failed before the experiment: " << r.out;
+  EXPECT_EQ(files_under(dir / "rr"), std::vector<std::string>{"summary.md"});
+
+  // A folder inside the run folder that is a file (a filter's folder).
+  fs::remove_all(dir / "rr");
+  fs::create_directories(dir / "rr");
+  write_text(dir / "rr" / "imf-gmphd", "mine\n");
+  r = run_cli(
+      "run --scenario " + scenario.string() + " --runs 1 --filters imf-gmphd --out " + (dir / "rr").string(),
+      dir);
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("is not a directory"), std::string::npos) << r.err;
+  EXPECT_EQ(files_under(dir / "rr"), std::vector<std::string>{"imf-gmphd"});
+
+  write_text(dir / "afile", "mine\n");
+  r = run_cli("run --scenario " + scenario.string() + " --runs 1 --out " + (dir / "afile").string(), dir);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("--out: '" + (dir / "afile").string() + "' exists and is not a folder"),
+            std::string::npos)
+      << r.err;
+  EXPECT_EQ(read_text(dir / "afile"), "mine\n");
+}
+
+TEST(CliOutputs, ReusedRunFolderKeepsNoLeftoverOfTheEarlierRunButKeepsOtherFiles) {
+  const auto dir = scratch_dir("outputs-run-reuse");
+  const fs::path scenario = quick_scenario(dir);
+  const fs::path out = dir / "out";
+  const std::string base = "run --scenario " + scenario.string() + " --runs 1 --out " + out.string();
+  ASSERT_EQ(run_cli(base + " --filters gmphd-matched,imf-gmphd,smc-phd", dir).status, 0);
+  ASSERT_TRUE(fs::exists(out / "smc-phd" / "per_scan.csv"));
+  write_text(out / "notes.txt", "mine\n");
+  write_text(out / "figures" / "mine.png", "mine\n");
+  write_text(out / "smc-phd" / "mine.csv", "mine\n");
+
+  const auto r = run_cli(base + " --filters imf-gmphd --no-figures", dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto files = files_under(out);
+  const auto has = [&files](const std::string& name) {
+    return std::find(files.begin(), files.end(), name) != files.end();
+  };
+  // The earlier run's files this run does not write are gone ...
+  for (const std::string gone :
+       {"gmphd-matched", "gmphd-matched/per_scan.csv", "smc-phd/per_scan.csv", "first_run/gmphd-matched",
+        "first_run/smc-phd/est.csv", "figures/ospa.png", "figures/ospa.svg", "figures/trajectories.png"})
+    EXPECT_FALSE(has(gone)) << gone;
+  // ... the files imfphd did not write are all kept ...
+  for (const std::string kept : {"notes.txt", "figures/mine.png", "smc-phd/mine.csv"})
+    EXPECT_TRUE(has(kept)) << kept;
+  // ... and run_info.json lists exactly the run's files.
+  const auto info = nlohmann::json::parse(read_text(out / "run_info.json"));
+  std::vector<std::string> listed = info.at("files").get<std::vector<std::string>>();
+  for (const std::string& name : listed) EXPECT_TRUE(fs::is_regular_file(out / name)) << name;
+  listed.insert(listed.end(), {"notes.txt", "figures/mine.png", "smc-phd/mine.csv"});
+  std::vector<std::string> regular;
+  for (const std::string& name : files)
+    if (fs::is_regular_file(out / name)) regular.push_back(name);
+  std::sort(listed.begin(), listed.end());
+  EXPECT_EQ(regular, listed);
+  EXPECT_TRUE(has("figures/ospa.dat"));
+  EXPECT_FALSE(has("figures/ospa.png"));
+}
+
+TEST(CliOutputs, NotesGoToStderrOnlyWhenItIsATerminal) {
+  const auto dir = scratch_dir("outputs-stderr");
+  const fs::path scenario = quick_scenario(dir);
+  auto r = run_cli("simulate --out " + (dir / "sim").string(), dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(r.err, "");
+  if (!have_gnuplot()) GTEST_SKIP() << "gnuplot is not on PATH: the figures' notes cannot be checked";
+  r = run_cli("bench --tiles 1 --scans 2 --min-time 0 --out " + (dir / "bench" / "bench.json").string(), dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(r.err, "");
+  EXPECT_TRUE(fs::is_regular_file(dir / "bench" / "bench.png"));
+  // One filter: the tradeoff figure has a single x value, which gnuplot warns about unless given a range.
+  r = run_cli(
+      "run --scenario " + scenario.string() + " --runs 2 --filters imf-gmphd --out " + (dir / "t2").string(),
+      dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(r.err, "");
+  EXPECT_NE(read_text(dir / "t2" / "figures" / "tradeoff.gp").find("set xrange ["), std::string::npos);
+  EXPECT_TRUE(fs::is_regular_file(dir / "t2" / "figures" / "tradeoff.png"));
+}
+
+TEST(CliOutputs, SimulateThenTrackReproducesRunsFirstRunForEveryFilter) {
+  const auto dir = scratch_dir("outputs-reproduce");
+  const fs::path scenario = quick_scenario(dir);
+  const std::string s = " --scenario " + scenario.string();
+  ASSERT_EQ(
+      run_cli("run" + s + " --seed 4 --runs 2 --no-figures --out " + (dir / "run").string(), dir).status, 0);
+  ASSERT_EQ(run_cli("simulate" + s + " --seed 4 --run 0 --out " + (dir / "sim").string(), dir).status, 0);
+  EXPECT_EQ(read_text(dir / "sim" / "meas.csv"), read_text(dir / "run" / "first_run" / "meas.csv"));
+  for (const std::string filter : {"smc-phd", "imf-gmphd", "mixture-gmphd"}) {
+    const fs::path est = dir / (filter + ".csv");
+    const auto r = run_cli("track" + s + " --run 0 --filter " + filter + " --meas " +
+                               (dir / "sim" / "meas.csv").string() + " --out " + est.string(),
+                           dir);
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_EQ(read_text(est), read_text(dir / "run" / "first_run" / filter / "est.csv")) << filter;
+  }
+  // --run defaults to 0; another run index draws other particles.
+  ASSERT_EQ(run_cli("track" + s + " --filter smc-phd --meas " + (dir / "sim" / "meas.csv").string() +
+                        " --out " + (dir / "default.csv").string(),
+                    dir)
+                .status,
+            0);
+  EXPECT_EQ(read_text(dir / "default.csv"), read_text(dir / "smc-phd.csv"));
+  ASSERT_EQ(run_cli("track" + s + " --run 1 --filter smc-phd --meas " + (dir / "sim" / "meas.csv").string() +
+                        " --out " + (dir / "run1.csv").string(),
+                    dir)
+                .status,
+            0);
+  EXPECT_NE(read_text(dir / "run1.csv"), read_text(dir / "smc-phd.csv"));
+}
+
+}  // namespace
+}  // namespace imfphd
