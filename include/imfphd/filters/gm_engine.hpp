@@ -184,9 +184,10 @@ class GmPhdEngine {
 
     const ChunkPlan plan = chunk_plan(J, model_.threads);
     if (plan.chunks == 1) {
-      next_.clear();
-      reserve_with_slack(next_, last_updated_size_);
-      emit_updated(Z, 0, J, scratch_, next_);
+      if (next_.capacity() < last_updated_size_) next_.reserve(last_updated_size_ + last_updated_size_ / 4);
+      Appender out(next_);
+      emit_updated(Z, 0, J, scratch_, out);
+      out.finish();
     } else {
       // Every chunk writes into its own part (kept between scans, so they stop growing); the
       // parts are then moved to their places in next_, each chunk moving its own. next_ keeps
@@ -194,9 +195,9 @@ class GmPhdEngine {
       parts_.resize(plan.chunks);
       chunk_scratch_.resize(plan.chunks);
       parallel_chunks(J, plan, [&](std::size_t part, std::size_t first, std::size_t last) {
-        auto& out = parts_[part].value;
-        out.clear();
+        Appender out(parts_[part].value);
         emit_updated(Z, first, last, chunk_scratch_[part].value, out);
+        out.finish();
       });
       part_base_.resize(plan.chunks + 1);
       part_base_[0] = 0;
@@ -224,6 +225,9 @@ class GmPhdEngine {
       reducer_.reduce(components_, model_.reduction, model_.merge_axes[0], model_.merge_axes[1],
                       model_.threads, pruned_);
     pruned_ = false;
+    // next_ (the last scan's mixture, now spent) trades places with the buffer that held this
+    // reduction's input, the size of the next update's output.
+    next_.swap(reducer_.spare());
     reported_ = reported();
     reported_valid_ = true;
     distinguish_reported_labels();
@@ -410,9 +414,27 @@ class GmPhdEngine {
     std::vector<StateVector<NX>> m_u;
   };
 
-  // The updated components of predicted components first..last-1, in order, appended to out.
+  // Hands out a buffer's elements in order to be overwritten, then appends: one whose size stays
+  // about the same from scan to scan constructs and destroys next to nothing, where clearing and
+  // refilling it destroyed and constructed every element, each a cache miss, one thread only. Every
+  // field of an element handed out must be written. finish() cuts the buffer to what was handed out.
+  class Appender {
+   public:
+    explicit Appender(std::vector<Component>& v) : v_(v) {}
+    Component& add() {
+      if (n_ == v_.size()) v_.emplace_back();
+      return v_[n_++];
+    }
+    void finish() { v_.resize(n_); }
+
+   private:
+    std::vector<Component>& v_;
+    std::size_t n_ = 0;
+  };
+
+  // The updated components of predicted components first..last-1, in order, added to out.
   void emit_updated(const MeasurementColumns<NZ>& Z, std::size_t first, std::size_t last, EmitScratch& s,
-                    std::vector<Component>& out) const {
+                    Appender& out) const {
     const std::size_t L = model_.noise.size();
     const double T = model_.reduction.prune_threshold;
     s.gains.resize(L);
@@ -422,10 +444,11 @@ class GmPhdEngine {
       const Component& c = components_[j];
       if (c.w * (1.0 - model_.p_D) >= T) {
         if (rule_ == GmUpdateRule::kImf)
-          out.push_back(missed_detection(c));
+          out.add() = missed_detection(c);
         else {
-          out.push_back(c);
-          out.back().w *= 1.0 - model_.p_D;
+          Component& o = out.add();
+          o = c;
+          o.w *= 1.0 - model_.p_D;
         }
       }
       const std::size_t p0 = pairs_.offsets[j], p1 = pairs_.offsets[j + 1];
@@ -524,7 +547,7 @@ class GmPhdEngine {
 
   // Section 4 (and section 2 when L = 1): one term per gated (measurement, model).
   void emit_mixture(const MeasurementColumns<NZ>& Z, std::size_t j, std::size_t p0, std::size_t p1,
-                    const EmitScratch& s, std::vector<Component>& out) const {
+                    const EmitScratch& s, Appender& out) const {
     const std::size_t L = model_.noise.size();
     const double T = model_.reduction.prune_threshold;
     const Component& c = components_[j];
@@ -534,19 +557,20 @@ class GmPhdEngine {
         const double w = s.weight[(p - p0) * L + u];
         if (!(w >= T)) continue;
         const auto& t = s.gains[u];
-        Component& o = out.emplace_back();
+        Component& o = out.add();
         o.w = w;
         o.m = c.m;
         o.m.noalias() += t.K * (z - t.eta);
         o.P = t.P_post;
         o.label = c.label;
+        o.models.clear();
       }
     }
   }
 
   // Section 3 steps 3-5: one fused term per gated measurement.
   void emit_imf(const MeasurementColumns<NZ>& Z, std::size_t j, std::size_t p0, std::size_t p1,
-                EmitScratch& s, std::vector<Component>& out) const {
+                EmitScratch& s, Appender& out) const {
     const std::size_t L = model_.noise.size();
     const double T = model_.reduction.prune_threshold;
     const Component& c = components_[j];
@@ -555,7 +579,7 @@ class GmPhdEngine {
       if (!(w >= T)) continue;
       const MeasurementVector<NZ> z = Z.col(static_cast<Eigen::Index>(pairs_.z[p]));
       const double* theta = s.theta.data() + (p - p0) * L;
-      Component& o = out.emplace_back();
+      Component& o = out.add();
       o.label = c.label;
       o.w = w;
       o.m = StateVector<NX>::Zero(c.m.size());
@@ -577,6 +601,8 @@ class GmPhdEngine {
         o.models.resize(L);
         for (std::size_t u = 0; u < L; ++u)
           o.models[u] = {theta[u], s.m_u[u], s.gains[u].valid ? s.gains[u].P_post : c.models[u].P};
+      } else {
+        o.models.clear();
       }
     }
   }

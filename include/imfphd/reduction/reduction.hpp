@@ -228,6 +228,7 @@ class MixtureReducer {
         rank_by_weight(in, in.size(), threads);
       out.clear();
       merge_every_pair(in, U, out);
+      merged_count_ = out.size();
       if (with_slots_) slots_of_heads(in.size());
       return;
     }
@@ -237,9 +238,11 @@ class MixtureReducer {
     const bool shared = chunk_plan(in.size(), threads, kMinPerChunk).threads > 1;
     if (in.size() >= (shared ? parallel_merge_from_ : serial_passes_from_) &&
         list_admitted(in.size(), U, axis0, axis1, threads))
-      merge_in_passes(in, out, threads);
-    else
+      merge_in_passes(in, out, threads);  // sets merged_count_
+    else {
       merge_by_heads(in, U, axis0, axis1, out);
+      merged_count_ = out.size();
+    }
   }
 
  public:
@@ -247,7 +250,7 @@ class MixtureReducer {
   // the total mass is unchanged (as Vo's code does).
   void cap(std::vector<Component>& components, std::size_t J_max, std::size_t threads = 1) {
     if (components.size() <= J_max) return;
-    const double scale = rank_heaviest(components, J_max, threads);
+    const double scale = rank_heaviest(components, components.size(), J_max, threads);
     resize_for_overwrite(kept_, J_max);
     parallel_chunks(J_max, chunk_plan(J_max, threads, kMinPerChunk),
                     [&](std::size_t, std::size_t first, std::size_t last) {
@@ -276,19 +279,30 @@ class MixtureReducer {
     merge_placing(components, params.merge_threshold, axis0, axis1, merged_, threads, search,
                   params.max_components);
     if (!with_slots_ || placed_) {
+      merged_.resize(merged_count_);
       components.swap(merged_);
+      spare_is_merged_ = true;
       if (!with_slots_) cap(components, params.max_components, threads);
       return;
     }
     keep_in_spatial_order(components, params.max_components, threads);
+    spare_is_merged_ = false;
   }
 
+  // After reduce(): the vector that held its input (reduce() leaves its output in the caller's
+  // vector and keeps the input's storage), its contents unspecified. A caller that refills a
+  // buffer of the input's size every scan swaps it for this one, so that each buffer keeps about
+  // the same size from scan to scan and no elements are constructed or destroyed on the way.
+  std::vector<Component>& spare() { return spare_is_merged_ ? merged_ : kept_; }
+
  private:
-  // order_[0, J_max): the J_max heaviest of `components`, heaviest first; returns the factor that
-  // rescales them to the total mass of all (1 if theirs is not positive).
-  double rank_heaviest(const std::vector<Component>& components, std::size_t J_max, std::size_t threads) {
+  // order_[0, J_max): the J_max heaviest of components[0, n), heaviest first; returns the factor
+  // that rescales them to the total mass of all n (1 if theirs is not positive).
+  double rank_heaviest(const std::vector<Component>& components, std::size_t n, std::size_t J_max,
+                       std::size_t threads) {
     double before = 0.0;
-    rank_by_weight(components, J_max, threads, &before);
+    rank_weights(
+        n, [&](std::size_t i) { return components[i].w; }, J_max, threads, &before);
     // The ranks hold the weights (a NaN as -inf, which leaves `after > 0` as false as NaN would).
     double after = 0.0;
     for (std::size_t a = 0; a < J_max; ++a) after += order_[a].w;
@@ -300,23 +314,26 @@ class MixtureReducer {
   // `components` in the order of their heads' slots. That order is found by one pass over the
   // slots, so it costs no sort; the move is the one cap() makes anyway.
   void keep_in_spatial_order(std::vector<Component>& components, std::size_t J_max, std::size_t threads) {
-    const std::size_t H = merged_.size();
+    const std::size_t H = merged_count_;
     const bool capped = H > J_max;
-    const double scale = capped ? rank_heaviest(merged_, J_max, threads) : 1.0;
+    const double scale = capped ? rank_heaviest(merged_, H, J_max, threads) : 1.0;
     const std::size_t kept = capped ? J_max : H;
     heads_in_slot_order(
         kept, [&](std::size_t a) { return capped ? order_[a].index : static_cast<std::uint32_t>(a); });
-    resize_for_overwrite(components, kept);
+    // Into kept_, which then trades places with the input: resizing the input (many more
+    // components than are kept) would destroy the surplus one by one.
+    resize_for_overwrite(kept_, kept);
     parallel_chunks(kept, chunk_plan(kept, threads, kMinPerChunk),
                     [&](std::size_t, std::size_t first, std::size_t last) {
                       const bool fetch_ahead = kept >= kFetchAheadFrom;
                       for (std::size_t a = first; a < last; ++a) {
                         if (fetch_ahead && a + kPrefetchAhead < last)
                           prefetch(merged_[spatial_order_[a + kPrefetchAhead]]);
-                        components[a] = std::move(merged_[spatial_order_[a]]);
-                        if (capped) components[a].w *= scale;
+                        kept_[a] = std::move(merged_[spatial_order_[a]]);
+                        if (capped) kept_[a].w *= scale;
                       }
                     });
+    components.swap(kept_);
   }
 
   // spatial_order_[0, count): the heads head(0) .. head(count - 1) in the order of their slots.
@@ -521,9 +538,14 @@ class MixtureReducer {
       head_slot_.resize(H);
       head_w_.resize(H);
       emit_heads(in, out, 1);
+      merged_count_ = out.size();
       return;
     }
-    resize_for_overwrite(out, J);  // at most J heads; cut to their number below
+    // At most J heads. merged_ keeps its J elements, only H of them the heads (merged_count_):
+    // growing it to J for every merge and cutting it back to H constructed and destroyed the
+    // difference one by one, on one thread.
+    const bool keep_size = &out == &merged_;
+    if (!keep_size || out.size() < J) resize_for_overwrite(out, J);
     std::atomic<std::size_t> published{0}, next_head{0};
     std::atomic<bool> chosen{false};
     std::size_t H = 0;
@@ -559,7 +581,8 @@ class MixtureReducer {
       }
       merge_published();
     });
-    out.resize(H);
+    if (!keep_size) out.resize(H);
+    merged_count_ = H;
     head_begin_.resize(H + 1);
     head_slot_.resize(H);
     head_w_.resize(H);
@@ -1085,6 +1108,8 @@ class MixtureReducer {
   std::size_t place_up_to_ = 0;
   bool placed_ = false;
   std::vector<Component> merged_, kept_;
+  std::size_t merged_count_ = 0;  // the heads in merged_ after merge_placing (it may hold more)
+  bool spare_is_merged_ = false;  // which of the two spare() is (a flag, so copies stay right)
 };
 
 // Greedy merge by brute force: O(J^2). The reference the faster bucketed merge is tested against.
