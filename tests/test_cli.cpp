@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "cli_harness.hpp"
 #include "imfphd/io/estimates_csv.hpp"
 #include "imfphd/io/measurements_csv.hpp"
@@ -35,8 +37,8 @@ TEST(Cli, SimulateTrackEvalPipelineFollowsTheTargets) {
   for (int k = 1; k <= 100; ++k) EXPECT_EQ(meas.at(k), expected.measurements.at(k)) << "scan " << k;
 
   const auto est = dir / "est.csv";
-  const auto t = run_cli("track --meas " + (dir / "meas.csv").string() + " --scenario paper --filter gmphd-matched --out " +
-                             est.string(),
+  const auto t = run_cli("track --meas " + (dir / "meas.csv").string() +
+                             " --scenario paper --filter gmphd-matched --out " + est.string(),
                          dir);
   ASSERT_EQ(t.status, 0) << t.err;
   EXPECT_EQ(read_text(est).rfind("k,px,vx,py,vy,label", 0), 0u);
@@ -56,7 +58,8 @@ TEST(Cli, BadMeasurementFileIsRejectedWithPositionAndNoOutput) {
   const auto dir = scratch_dir("badmeas");
   const auto meas = dir / "meas.csv";
   write_text(meas, "k,x,y\n1,2,3\n2,abc,4\n");
-  const auto r = run_cli("track --meas " + meas.string() + " --filter imf-gmphd --out " + (dir / "est.csv").string(), dir);
+  const auto r = run_cli(
+      "track --meas " + meas.string() + " --filter imf-gmphd --out " + (dir / "est.csv").string(), dir);
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.err.find(meas.string() + ":3:3:"), std::string::npos) << r.err;
   EXPECT_FALSE(std::filesystem::exists(dir / "est.csv"));
@@ -80,7 +83,8 @@ TEST(Cli, EveryDocumentedBadInputIsRejected) {
   for (const auto& c : cases) {
     const auto meas = dir / (c.name + ".csv");
     write_text(meas, c.text);
-    const auto r = run_cli("track --meas " + meas.string() + " --filter gmphd-matched --out " + (dir / "e.csv").string(), dir);
+    const auto r = run_cli(
+        "track --meas " + meas.string() + " --filter gmphd-matched --out " + (dir / "e.csv").string(), dir);
     EXPECT_EQ(r.status, 1) << c.name;
     EXPECT_NE(r.err.find(meas.string() + c.where), std::string::npos) << c.name << ": " << r.err;
     EXPECT_FALSE(std::filesystem::exists(dir / "e.csv")) << c.name;
@@ -108,11 +112,44 @@ TEST(Cli, BadScenarioFileNamesLineAndColumn) {
   ASSERT_NE(pos, std::string::npos);
   text.replace(pos, 10, "p_D = 1.98");
   write_text(dir / "bad.toml", text);
-  const auto r = run_cli("simulate --scenario " + (dir / "bad.toml").string() + " --out " + (dir / "o").string(), dir);
+  const auto r =
+      run_cli("simulate --scenario " + (dir / "bad.toml").string() + " --out " + (dir / "o").string(), dir);
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.err.find("bad.toml:"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("p_D"), std::string::npos) << r.err;
   EXPECT_FALSE(std::filesystem::exists(dir / "o" / "truth.csv"));
+}
+
+// The library takes a 1-D sensor, but meas.csv holds (x, y): the command line says so at
+// measurement.H before it writes anything, and `scenario show` still prints the file.
+TEST(Cli, AScenarioTheCsvFilesCannotHoldIsRejectedAtItsMatrix) {
+  const auto dir = scratch_dir("shape");
+  std::string text = read_text(std::filesystem::path(IMFPHD_SOURCE_DIR) / "scenarios/paper.toml");
+  const auto replace = [&text](const std::string& from, const std::string& to) {
+    const auto at = text.find(from);
+    ASSERT_NE(at, std::string::npos) << from;
+    text.replace(at, from.size(), to);
+  };
+  replace("H = [\n  [1.0, 0.0, 0.0, 0.0],\n  [0.0, 0.0, 1.0, 0.0],\n]", "H = [[1.0, 0.0, 0.0, 0.0]]");
+  replace("mu = [0.0, 0.0]\nR_diag = [0.01, 0.01]", "mu = [0.0]\nR_diag = [0.01]");
+  replace("mu = [0.0, 0.0]\nR_diag = [100.0, 100.0]", "mu = [0.0]\nR_diag = [100.0]");
+  replace("lower = [0.0, 0.0]\nupper = [200.0, 200.0]", "lower = [0.0]\nupper = [200.0]");
+  write_text(dir / "one_d.toml", text);
+  ASSERT_NO_THROW(parse_scenario_toml(text, "one_d.toml"));
+  const auto H_at = static_cast<std::ptrdiff_t>(text.find("[[1.0, 0.0"));
+  const std::string where =
+      "one_d.toml:" + std::to_string(1 + std::count(text.begin(), text.begin() + H_at, '\n'));
+  for (const std::string& command : {"simulate --out " + (dir / "o").string(),
+                                     "run --runs 1 --no-figures --out " + (dir / "r").string()}) {
+    const auto r = run_cli(command + " --scenario " + (dir / "one_d.toml").string(), dir);
+    EXPECT_NE(r.status, 0) << command;
+    EXPECT_NE(r.err.find(where), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("measurement.H has 1 rows"), std::string::npos) << r.err;
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir / "o"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "r" / "summary.md"));
+  const auto shown = run_cli("scenario show " + (dir / "one_d.toml").string(), dir);
+  EXPECT_EQ(shown.status, 0) << shown.err;
 }
 
 TEST(Cli, FitNoisePrintsAScenarioNoiseBlock) {
@@ -123,7 +160,8 @@ TEST(Cli, FitNoisePrintsAScenarioNoiseBlock) {
   for (Eigen::Index i = 0; i < samples.rows(); ++i)
     text += std::to_string(samples(i, 0)) + "," + std::to_string(samples(i, 1)) + "\n";
   write_text(dir / "s.csv", text);
-  const auto r = run_cli("fit-noise " + (dir / "s.csv").string() + " --max-components 3 --zero-mean --seed 2", dir);
+  const auto r =
+      run_cli("fit-noise " + (dir / "s.csv").string() + " --max-components 3 --zero-mean --seed 2", dir);
   ASSERT_EQ(r.status, 0) << r.err;
   // The printed block must be accepted as the noise of a scenario.
   std::string scenario = read_text(std::filesystem::path(IMFPHD_SOURCE_DIR) / "scenarios/paper.toml");

@@ -16,7 +16,8 @@ void add_scenario_command(CLI::App& app) {
   show->add_option("NAME", *name, "Embedded scenario name (paper) or a scenario file")
       ->required()
       ->check(non_empty_path());
-  show->callback([name] { std::cout << scenario_to_toml(load_scenario(*name, "scenario show")); });
+  show->callback(
+      [name] { std::cout << scenario_to_toml(load_scenario(*name, "scenario show", ScenarioShape{})); });
 }
 
 }  // namespace imfphd::cli

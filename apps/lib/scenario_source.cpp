@@ -11,12 +11,12 @@ std::vector<std::string> embedded_scenario_names() {
   return {"paper"};
 }
 
-Scenario load_scenario(const std::string& name_or_path, const std::string& what) {
+Scenario load_scenario(const std::string& name_or_path, const std::string& what, const ScenarioShape& shape) {
   if (name_or_path == "paper") return paper_scenario();
   if (!std::filesystem::exists(name_or_path))
     throw std::runtime_error(what + ": '" + name_or_path +
                              "' is neither an embedded scenario (paper) nor an existing file");
-  return read_scenario_toml(name_or_path);
+  return read_scenario_toml(name_or_path, shape);
 }
 
 std::string scenario_file(const std::string& name_or_path) {
