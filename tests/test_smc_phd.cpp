@@ -414,6 +414,41 @@ TEST(SmcPhd, SpawningAddsSpawnMassOnPredict) {
   EXPECT_NEAR(spawned_mean, 5.0, 0.3);
 }
 
+// A cloud of mass 2 with one label explains two measurements 2 apart: both W_z pass the
+// threshold and the majority label of both is the cloud's. The estimates must carry distinct
+// labels, and the fresh one must stay with its half of the cloud on the next scan.
+TEST(SmcPhd, OneScansEstimatesCarryDistinctLabelsThatPersist) {
+  TrackingModel model = kalman_case_model(0.01 * Matrix::Identity(2, 2));
+  model.motion.Q = 1e-4 * Matrix::Identity(4, 4);
+  model.smc.particles_per_target = 4000;
+  model.smc.seed = 3;
+  auto filter = make_smc_phd_filter(model);
+  Rng rng(11);
+  ParticleSet cloud = gaussian_particles(Vector{{50.0, 0.0, 50.0, 0.0}},
+                                         Vector{{1.0, 1e-4, 1.0, 1e-4}}.asDiagonal(), 2.0, 8000, rng);
+  cloud.label.assign(cloud.size(), 7);
+  filter->set_particles(cloud);
+  const MeasurementSet Z{{49.0, 51.0}, {50.0, 50.0}};
+  std::vector<Label> first;
+  for (int scan = 0; scan < 3; ++scan) {
+    filter->predict();
+    filter->update(Z);
+    const auto estimates = filter->extract();
+    filter->reduce();
+    ASSERT_EQ(estimates.size(), 2u) << "scan " << scan;
+    EXPECT_NE(estimates[0].label, estimates[1].label) << "scan " << scan;
+    // In measurement order: the estimate of the first measurement lies left of the other's.
+    ASSERT_LT(estimates[0].x[0], estimates[1].x[0]);
+    if (scan == 0) {
+      first = {estimates[0].label, estimates[1].label};
+      EXPECT_TRUE(first[0] == 7 || first[1] == 7);
+    } else {
+      EXPECT_EQ(estimates[0].label, first[0]) << "scan " << scan;
+      EXPECT_EQ(estimates[1].label, first[1]) << "scan " << scan;
+    }
+  }
+}
+
 TEST(SmcPhd, RejectsMeasurementsOfTheWrongDimension) {
   auto filter = make_smc_phd_filter(small_paper_model(1));
   filter->predict();

@@ -336,6 +336,7 @@ class SmcFilter final : public SmcPhdFilter {
     }
     births_pending_ = true;
     estimates_.clear();
+    estimate_z_.clear();
   }
 
   void update(const MeasurementSet& Z_in) override {
@@ -351,6 +352,7 @@ class SmcFilter final : public SmcPhdFilter {
       births_pending_ = false;
     }
     estimates_.clear();
+    estimate_z_.clear();
     const std::size_t N = particles_.size();
     const auto m = static_cast<std::size_t>(Z.cols());
     const std::size_t L = M.L();
@@ -449,8 +451,46 @@ class SmcFilter final : public SmcPhdFilter {
       est.label = best;
       est.w = W[j];
       estimates_.push_back(std::move(est));
+      estimate_z_.push_back(j);
     }
+    distinguish_estimate_labels(share_of);
     particles_.w = std::move(w_updated);
+  }
+
+  // One cluster can explain two measurements, so two estimates can take one label. The heaviest
+  // (ties: the first) keeps it; each other takes a fresh label, and so do the particles of that
+  // label whose largest share among the estimates holding it went to that estimate, so the new
+  // label stays with its part of the cluster when it is resampled (ALGORITHMS.md section 5,
+  // decision on labels). The estimates of one scan then carry distinct labels.
+  template <class ShareOf>
+  void distinguish_estimate_labels(ShareOf&& share_of) {
+    const std::size_t E = estimates_.size();
+    std::vector<std::size_t> by_label(E);
+    for (std::size_t e = 0; e < E; ++e) by_label[e] = e;
+    std::sort(by_label.begin(), by_label.end(), [&](std::size_t a, std::size_t b) {
+      const TargetEstimate &x = estimates_[a], &y = estimates_[b];
+      if (x.label != y.label) return x.label < y.label;
+      return x.w > y.w || (x.w == y.w && a < b);  // the label's keeper first
+    });
+    for (std::size_t first = 0; first < E;) {
+      std::size_t last = first + 1;
+      while (last < E && estimates_[by_label[last]].label == estimates_[by_label[first]].label) ++last;
+      if (last - first > 1 && estimates_[by_label[first]].label != kNoLabel) {
+        const Label shared = estimates_[by_label[first]].label;
+        for (std::size_t g = first + 1; g < last; ++g) estimates_[by_label[g]].label = next_label_++;
+        for (std::size_t i = 0; i < particles_.size(); ++i) {
+          if (particles_.label[i] != shared) continue;
+          std::size_t owner = by_label[first];
+          double owner_share = share_of(i, estimate_z_[owner]);
+          for (std::size_t g = first + 1; g < last; ++g) {
+            const double share = share_of(i, estimate_z_[by_label[g]]);
+            if (share > owner_share) owner = by_label[g], owner_share = share;
+          }
+          particles_.label[i] = estimates_[owner].label;
+        }
+      }
+      first = last;
+    }
   }
 
   // Section 5 resample: systematic, to min(ceil(rho W), N_max) particles of weight W / N.
@@ -512,6 +552,7 @@ class SmcFilter final : public SmcPhdFilter {
     for (Label l : particles_.label) next_label_ = std::max(next_label_, l + 1);
     births_pending_ = false;
     estimates_.clear();
+    estimate_z_.clear();
   }
 
  private:
@@ -527,6 +568,7 @@ class SmcFilter final : public SmcPhdFilter {
   Label next_label_ = 1;
   bool births_pending_ = false;
   std::vector<TargetEstimate> estimates_;
+  std::vector<std::size_t> estimate_z_;  // per estimate: the measurement whose W_z it reports
 };
 
 template <int NX, int NZ>

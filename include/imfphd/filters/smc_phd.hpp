@@ -14,7 +14,9 @@
 // those drawn from the Kalman-conditioned part one fresh label per measurement of their scan;
 // spawned particles one fresh label per spawn term and scan. An estimate's label is the label
 // holding the largest share of W_z, so a target keeps the label of the births that started it.
-// Two estimates may share a label (one cluster explaining two measurements).
+// When one cluster explains two measurements, the heavier estimate keeps the label and the other
+// takes a fresh one, as do the particles whose largest share went to it: the estimates of one
+// scan carry distinct labels, and the fresh label stays with its part of the cluster.
 //
 // Random numbers come from Rng(model.smc.seed) owned by the filter; clone() copies its state.
 // The filter is single-threaded, so results do not depend on the thread count.
