@@ -219,6 +219,39 @@ TEST_P(NumericalExtremes, MeasurementsSpanningMoreThanDblMaxDoNotHang) {
       << "BUG: a scan holding DBL_MAX and -DBL_MAX hangs (or breaks) the update";
 }
 
+// Regression: a region 1e-200 wide is valid, but its volume underflows to 0, so kappa = rate / |V| was
+// inf (NaN with rate 0). log kappa = inf gave the Gaussian-mixture filters infinite weights (track
+// failed writing est.csv), and NaN made SMC-PHD drop every particle. Without clutter kappa is 0 on
+// any region, so the tiny region then tracks exactly like the paper's.
+TEST_P(NumericalExtremes, RegionTooSmallForItsVolumeToBeADouble) {
+  for (const double rate : {10.0, 0.0}) {
+    Scenario tiny = paper_scenario();
+    tiny.model = test_model(tiny.model);
+    tiny.model.clutter.rate = rate;
+    tiny.model.clutter.region.boxes = {Box{Vector{{0.0, 0.0}}, Vector{{1e-200, 1e-200}}}};
+    Scenario paper = tiny;
+    paper.model.clutter.region = paper_scenario().model.clutter.region;
+    const auto run = simulate_run(tiny, 9, 0);
+    auto a = make_filter(GetParam(), tiny.model), b = make_filter(GetParam(), paper.model);
+    const std::string what = "rate " + std::to_string(rate) + " scan ";
+    for (int k = 1; k <= 30; ++k) {
+      step_and_check(*a, tiny.model, run.measurements.at(k), what + std::to_string(k));
+      if (HasFatalFailure()) return;
+      if (rate > 0.0) continue;
+      b->step(run.measurements.at(k));
+      const auto ea = a->extract(), eb = b->extract();
+      ASSERT_EQ(ea.size(), eb.size()) << what << k;
+      for (std::size_t i = 0; i < ea.size(); ++i) {
+        EXPECT_TRUE(ea[i].x == eb[i].x)
+            << what << k << ": " << ea[i].x.transpose() << " vs " << eb[i].x.transpose();
+      }
+    }
+    if (rate == 0.0) {
+      EXPECT_GT(a->extract().size(), 0u) << "no clutter: the targets should be tracked";
+    }
+  }
+}
+
 // Measurement noise scaled to s R for each component; the scenario's measurements use it too.
 TEST_P(NumericalExtremes, NoiseCovariancesFromTenToTheMinusTenToTenToTheTen) {
   GaussianMixture spread;  // both ends of the range in one mixture

@@ -1,4 +1,6 @@
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include "imfphd/core/error.hpp"
@@ -94,6 +96,11 @@ void MeasurementModel::validate(Eigen::Index state_dim) const {
     throw InvalidArgument(std::string("measurement noise: ") + e.what());
   }
   if (noise.dim() != H.rows()) throw InvalidArgument("measurement noise dimension differs from H's rows");
+}
+
+double ClutterModel::intensity() const {
+  if (rate == 0.0) return 0.0;
+  return std::min(rate / region.volume(), std::numeric_limits<double>::max());
 }
 
 void ClutterModel::validate(Eigen::Index measurement_dim) const {

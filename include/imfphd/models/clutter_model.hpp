@@ -8,7 +8,9 @@ struct ClutterModel {
   double rate = 10.0;
   Region region;
 
-  double intensity() const { return rate / region.volume(); }
+  // kappa; 0 without clutter on any region, and at most the largest double (a region too small for
+  // its volume to be a double), so that the filters' log kappa is never NaN or inf.
+  double intensity() const;
   void validate(Eigen::Index measurement_dim) const;
 };
 
