@@ -15,6 +15,27 @@ TEST(Simulate, ScenarioShortenedBelowATargetsLifeIsRejectedNotOverrun) {
   EXPECT_THROW(simulate_run(s, 1, 0), InvalidArgument);
 }
 
+// Regression: a box from -1.5e308 to 1.5e308 is valid (finite bounds, upper > lower), but its
+// width overflows to inf, so lower + u * width drew clutter at +-inf and simulate failed writing meas.csv.
+TEST(Simulate, ClutterOnABoxWiderThanTheLargestDoubleIsFiniteAndInsideIt) {
+  Scenario s = paper_scenario();
+  s.scans = 5;
+  s.targets.clear();
+  s.model.clutter.rate = 50.0;
+  const Box box{Vector{{-1.5e308, -1.5e308}}, Vector{{1.5e308, 1.5e308}}};
+  s.model.clutter.region.boxes = {box};
+  const auto run = simulate_run(s, 4, 0);
+  Eigen::Index points = 0;
+  for (const MeasurementSet& Z : run.measurements.scans) {
+    points += Z.cols();
+    for (Eigen::Index j = 0; j < Z.cols(); ++j) {
+      ASSERT_TRUE(Z.col(j).allFinite()) << Z.col(j).transpose();
+      EXPECT_TRUE(box.contains(Z.col(j))) << Z.col(j).transpose();
+    }
+  }
+  EXPECT_GT(points, 100);
+}
+
 TEST(PaperScenario, TruthMatchesTheTableOfAlgorithmsSection8) {
   const Scenario s = paper_scenario();
   const Truth truth = generate_truth(s);

@@ -1,6 +1,7 @@
 #include "imfphd/sim/simulate.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <random>
 
 namespace imfphd {
@@ -46,8 +47,12 @@ MeasurementHistory generate_measurements(const Scenario& scenario, const Truth& 
           box_cumulative.size() - 1);
       const Box& box = clutter.region.boxes[b];
       Vector z(nz);
-      for (Eigen::Index i = 0; i < nz; ++i)
-        z[i] = box.lower[i] + uniform01(rng) * (box.upper[i] - box.lower[i]);
+      for (Eigen::Index i = 0; i < nz; ++i) {
+        const double u = uniform01(rng);
+        const double width = box.upper[i] - box.lower[i];
+        // A box wider than the largest double (bounds near +-DBL_MAX): interpolate without the width.
+        z[i] = std::isfinite(width) ? box.lower[i] + u * width : (1.0 - u) * box.lower[i] + u * box.upper[i];
+      }
       Z.push_back(z);
     }
     MeasurementSet scan(nz, static_cast<Eigen::Index>(Z.size()));
