@@ -508,6 +508,11 @@ TEST(ScenarioToml, RegionsAndTransitionsAreChecked) {
   expect_error_at(kBase + "[noise_fit]\nsamples = 8\ncomponents = 3\n", "components = 3", 13,
                   {"noise_fit.components", "at least 9 samples", "samples = 8"});
   EXPECT_NO_THROW(parse_scenario_toml(kBase + "[noise_fit]\nsamples = 9\ncomponents = 3\n", "case.toml"));
+  // Regression: under BIC, samples below nz + 1 failed only in the fit, with no file or position.
+  expect_error_at(kBase + "[noise_fit]\nsamples = 2\n", "samples = 2", 10,
+                  {"noise_fit.samples = 2", "nz + 1 = 3"});
+  EXPECT_NO_THROW(parse_scenario_toml(kBase + "[noise_fit]\nsamples = 3\n", "case.toml"));
+  EXPECT_NO_THROW(parse_scenario_toml(kBase + "[noise_fit]\noracle = true\nsamples = 1\n", "case.toml"));
 }
 
 // Regression (found by fuzz_scenario_toml): toml++ 3.3 reaches an unreachable branch on some

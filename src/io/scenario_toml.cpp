@@ -457,6 +457,12 @@ void read_noise_fit(const Reader& r, const Table& t, NoiseFitConfig& c, Eigen::I
     r.fail(*t.find("components"), t.key_name("components") + " = " + std::to_string(*c.components) +
                                       " needs at least " + std::to_string(*c.components * per_component) +
                                       " samples (L (nz + 1)), but samples = " + std::to_string(c.samples));
+  // Under BIC too: L = 1 needs nz + 1 samples (the fit itself would fail without a position).
+  const auto* samples = t.find("samples");
+  if (!c.oracle && !c.components && samples != nullptr && c.samples < per_component)
+    r.fail(*samples, t.key_name("samples") + " = " + std::to_string(c.samples) +
+                         " is too few to fit the noise: one component needs nz + 1 = " +
+                         std::to_string(per_component) + " samples");
 }
 
 TargetSpec read_target(const Reader& r, const Table& t, int scans, Eigen::Index nx) {
