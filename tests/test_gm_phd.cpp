@@ -1,7 +1,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 
+#include "imfphd/filters/gm_engine.hpp"
 #include "imfphd/filters/phd_filter.hpp"
 #include "imfphd/gaussian/gaussian.hpp"
 #include "imfphd/sim/scenario.hpp"
@@ -20,6 +22,29 @@ TrackingModel single_target_model(double p_D, double kappa_rate) {
   model.reduction.merge_threshold = 0.0;
   model.gating.enabled = false;
   return model;
+}
+
+// The normaliser's log-sum-exp: exact for finite terms, +inf once a term (or kappa) is +inf, -inf
+// for no terms.
+TEST(LogSumAccumulator, SumsInTheLogDomainAndKeepsInfinities) {
+  const double inf = std::numeric_limits<double>::infinity();
+  LogSumAccumulator finite(std::log(2.0));
+  finite.add(std::log(3.0));
+  finite.add(-inf);
+  EXPECT_NEAR(finite.value(), std::log(5.0), 1e-15);
+  LogSumAccumulator infinite_first(inf);
+  infinite_first.add(0.0);
+  EXPECT_EQ(infinite_first.value(), inf);
+  LogSumAccumulator infinite_term;
+  infinite_term.add(1.0);
+  infinite_term.add(inf);
+  infinite_term.add(inf);
+  infinite_term.add(2.0);
+  EXPECT_EQ(infinite_term.value(), inf);
+  EXPECT_EQ(LogSumAccumulator().value(), -inf);
+  LogSumAccumulator huge(700.0);
+  huge.add(700.0);
+  EXPECT_NEAR(huge.value(), 700.0 + std::log(2.0), 1e-12);
 }
 
 TEST(GmPhd, OneComponentOneMeasurementUpdateMatchesClosedForm) {

@@ -30,7 +30,7 @@ enum class GmUpdateRule { kMixture, kImf };
 class LogSumAccumulator {
  public:
   explicit LogSumAccumulator(double log_first = -std::numeric_limits<double>::infinity())
-      : peak_(log_first), sum_(std::isfinite(log_first) ? 1.0 : 0.0) {}
+      : peak_(log_first), sum_(log_first > -std::numeric_limits<double>::infinity() ? 1.0 : 0.0) {}
   // Either the term is below the peak (sum += exp(term - peak)) or it is the new peak (sum =
   // sum exp(peak - term) + 1); both exponents are -|term - peak|. Which case holds is a coin toss
   // for the terms of a scan, so the case is chosen by masks, not by a branch.
@@ -41,7 +41,9 @@ class LogSumAccumulator {
     sum_ = choose(below, sum_ + e, sum_ * e + 1.0);
     peak_ = choose(below, peak_, log_term);
   }
+  // +inf once a term is +inf (its exp(term - peak) is NaN), -inf without terms; NaN terms are skipped.
   double value() const {
+    if (peak_ == std::numeric_limits<double>::infinity()) return peak_;
     return sum_ > 0.0 ? peak_ + std::log(sum_) : -std::numeric_limits<double>::infinity();
   }
 
