@@ -449,6 +449,63 @@ TEST(SmcPhd, OneScansEstimatesCarryDistinctLabelsThatPersist) {
   }
 }
 
+// A scan with more (particle, measurement) pairs than the filter keeps likelihoods for at once
+// (it takes the measurements in blocks): the updated weights and the estimates must still be the
+// PHD update's, computed here directly for every pair.
+TEST(SmcPhd, AScanLargerThanOneBlockGivesTheExactUpdate) {
+  TrackingModel model = kalman_case_model(Matrix::Identity(2, 2));
+  model.measurement.p_D = 0.98;
+  model.clutter.rate = 2000.0;  // kappa = 0.05 on the 200 x 200 region
+  auto filter = make_smc_phd_filter(model);
+  Rng rng(21);
+  const std::vector<Vector> targets = {Vector{{40.0, 0.0, 60.0, 0.0}}, Vector{{120.0, 0.0, 150.0, 0.0}},
+                                       Vector{{170.0, 0.0, 30.0, 0.0}}};
+  ParticleSet p;
+  p.x.resize(4, 2100);
+  for (std::size_t t = 0; t < targets.size(); ++t) {
+    const ParticleSet cluster =
+        gaussian_particles(targets[t], Vector{{0.25, 0.01, 0.25, 0.01}}.asDiagonal(), 1.0, 700, rng);
+    p.x.middleCols(static_cast<Eigen::Index>(700 * t), 700) = cluster.x;
+    p.w.insert(p.w.end(), cluster.w.begin(), cluster.w.end());
+  }
+  p.label.assign(p.w.size(), 1);
+  for (std::size_t i = 700; i < 2100; ++i) p.label[i] = i < 1400 ? 2 : 3;
+  filter->set_particles(p);
+  MeasurementSet Z(2, 2000);  // 4.2 million pairs
+  for (Eigen::Index j = 0; j < Z.cols(); ++j)
+    Z.col(j) = Vector{{200.0 * uniform01(rng), 200.0 * uniform01(rng)}};
+  // The detections, spread among the clutter: the last is in the last, short block.
+  const std::vector<Eigen::Index> detections = {100, 1000, 1999};
+  for (std::size_t t = 0; t < targets.size(); ++t) Z.col(detections[t]) = model.measurement.H * targets[t];
+  filter->update(Z);
+
+  const double kappa = model.clutter.intensity(), pD = model.measurement.p_D;
+  const Matrix R = Matrix::Identity(2, 2);
+  Matrix g(p.x.cols(), Z.cols());
+  for (Eigen::Index i = 0; i < g.rows(); ++i)
+    for (Eigen::Index j = 0; j < g.cols(); ++j)
+      g(i, j) = std::exp(log_gaussian_pdf(Z.col(j), model.measurement.H * p.x.col(i), R));
+  const Vector w = Eigen::Map<const Vector>(p.w.data(), static_cast<Eigen::Index>(p.w.size()));
+  const Vector D = (kappa + pD * (g.transpose() * w).array()).matrix();
+  const ParticleSet updated = filter->particles();
+  ASSERT_EQ(updated.size(), p.size());
+  for (Eigen::Index i = 0; i < g.rows(); ++i) {
+    const double expected = w[i] * (1.0 - pD + pD * (g.row(i).transpose().array() / D.array()).sum());
+    EXPECT_NEAR(updated.w[static_cast<std::size_t>(i)], expected, 1e-9 * expected) << "particle " << i;
+  }
+  std::vector<Eigen::Index> explained;  // W_z > 0.5
+  for (Eigen::Index j = 0; j < Z.cols(); ++j)
+    if (pD * g.col(j).dot(w) / D[j] > 0.5) explained.push_back(j);
+  const auto estimates = filter->extract();
+  ASSERT_EQ(estimates.size(), explained.size());
+  ASSERT_EQ(estimates.size(), targets.size());
+  for (std::size_t t = 0; t < targets.size(); ++t) {
+    EXPECT_EQ(explained[t], detections[t]);
+    EXPECT_LT((estimates[t].x - targets[t]).head<1>().norm(), 0.5);
+    EXPECT_EQ(estimates[t].label, static_cast<Label>(t + 1));
+  }
+}
+
 TEST(SmcPhd, RejectsMeasurementsOfTheWrongDimension) {
   auto filter = make_smc_phd_filter(small_paper_model(1));
   filter->predict();

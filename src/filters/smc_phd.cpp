@@ -336,7 +336,6 @@ class SmcFilter final : public SmcPhdFilter {
     }
     births_pending_ = true;
     estimates_.clear();
-    estimate_z_.clear();
   }
 
   void update(const MeasurementSet& Z_in) override {
@@ -352,7 +351,6 @@ class SmcFilter final : public SmcPhdFilter {
       births_pending_ = false;
     }
     estimates_.clear();
-    estimate_z_.clear();
     const std::size_t N = particles_.size();
     const auto m = static_cast<std::size_t>(Z.cols());
     const std::size_t L = M.L();
@@ -366,131 +364,153 @@ class SmcFilter final : public SmcPhdFilter {
     // has e_ij >= 1 and nothing is 0/0 when every likelihood underflows. The normaliser
     // D_j = kappa + p_D exp(c_j) sum_i w_i e_ij is combined in the log domain, and
     // r_j = p_D exp(c_j) / D_j turns e_ij into the update ratio p_D g / D_j.
-    std::vector<MeasurementVector<NZ>> eta(L, MeasurementVector<NZ>::Zero(M.nz));
-    MeasurementVector<NZ> y(M.nz), nu(M.nz);
-    const auto predict_measurements = [&](std::size_t i) {
-      y.noalias() = M.H * particles_.x.col(static_cast<Eigen::Index>(i));
-      for (std::size_t u = 0; u < L; ++u) eta[u] = y + M.noise[u].mu;
-    };
-    const auto log_term = [&](std::size_t u, std::size_t j) {
-      nu = Z.col(static_cast<Eigen::Index>(j)) - eta[u];
+    //
+    // The measurements are taken in blocks, so that e holds at most about kBlockEntries values
+    // (N particles by all m measurements was 3.2 GB for one scan of 20,000). Every sum runs in the
+    // order it would without blocks (over particles for a measurement, over measurements for a
+    // particle), so the result does not depend on the block size.
+    Eigen::Matrix<double, NZ, Eigen::Dynamic> Hx(M.nz, static_cast<Eigen::Index>(N));
+    for (std::size_t i = 0; i < N; ++i)
+      Hx.col(static_cast<Eigen::Index>(i)).noalias() = M.H * particles_.x.col(static_cast<Eigen::Index>(i));
+    MeasurementVector<NZ> nu(M.nz);
+    const auto log_term = [&](std::size_t i, std::size_t u, std::size_t j) {
+      nu = Z.col(static_cast<Eigen::Index>(j)) - (Hx.col(static_cast<Eigen::Index>(i)) + M.noise[u].mu);
       return M.noise[u].log_c - 0.5 * nu.dot(M.noise[u].R_inv * nu);
     };
-    std::vector<double> c(m, kNegInf);
-    for (std::size_t i = 0; i < N; ++i) {
-      predict_measurements(i);
-      for (std::size_t j = 0; j < m; ++j)
-        for (std::size_t u = 0; u < L; ++u) c[j] = std::max(c[j], log_term(u, j));
-    }
-    std::vector<double> e(N * m, 0.0), sum_we(m, 0.0);
-    for (std::size_t i = 0; i < N; ++i) {
-      predict_measurements(i);
-      double* row = e.data() + i * m;
-      for (std::size_t j = 0; j < m; ++j) {
-        if (c[j] == kNegInf) continue;
-        double g = 0.0;
-        for (std::size_t u = 0; u < L; ++u) {
-          // Below e^-700 of the best particle's likelihood a term is negligible: skip its exp.
-          const double log_ratio = log_term(u, j) - c[j];
-          if (log_ratio > -700.0) g += std::exp(log_ratio);
-        }
-        row[j] = g;
-        sum_we[j] += particles_.w[i] * g;
-      }
-    }
-    // r_j = 1 / (kappa exp(-c_j) / p_D + sum_i w_i e_ij), with the clutter term from the log domain
-    // (adding logs would lose sum_i w_i e_ij to rounding when c_j is huge).
-    std::vector<double> r(m, 0.0);
-    for (std::size_t j = 0; j < m; ++j) {
-      if (!(sum_we[j] > 0.0) || c[j] == kNegInf || M.p_D == 0.0) continue;
-      const double log_clutter = M.log_kappa - std::log(M.p_D) - c[j];
-      const double clutter =
-          log_clutter > 700.0 ? std::numeric_limits<double>::infinity() : std::exp(log_clutter);
-      r[j] = 1.0 / (clutter + sum_we[j]);
-    }
-
-    // w_i <- w_i (1 - p_D) + sum_j w_i p_D g(z_j|x_i) / D_j; W_j sums the shares of z_j, and the
-    // share-weighted particle sums give the extracted means.
-    std::vector<double> W(m, 0.0);
-    Eigen::Matrix<double, NX, Eigen::Dynamic> weighted_sum =
-        Eigen::Matrix<double, NX, Eigen::Dynamic>::Zero(M.nx, static_cast<Eigen::Index>(m));
+    const std::size_t block = std::clamp<std::size_t>(kBlockEntries / std::max<std::size_t>(N, 1), 1, m);
     std::vector<double> w_updated(N);
-    const auto share_of = [&](std::size_t i, std::size_t j) { return particles_.w[i] * e[i * m + j] * r[j]; };
-    for (std::size_t i = 0; i < N; ++i) {
-      double w = particles_.w[i] * (1.0 - M.p_D);
-      for (std::size_t j = 0; j < m; ++j) {
-        const double share = share_of(i, j);
-        if (share == 0.0) continue;
-        w += share;
-        W[j] += share;
-        weighted_sum.col(static_cast<Eigen::Index>(j)) +=
-            share * particles_.x.col(static_cast<Eigen::Index>(i));
-      }
-      w_updated[i] = w;
-    }
-
-    // Extraction (Ristic, Clark & Vo 2010): W_j above the threshold gives the mean of the
-    // particles weighted by their share of W_j; its label is the label with the largest share.
+    for (std::size_t i = 0; i < N; ++i) w_updated[i] = particles_.w[i] * (1.0 - M.p_D);
+    std::vector<double> c, e, sum_we, r, W;
+    Eigen::Matrix<double, NX, Eigen::Dynamic> weighted_sum;
+    // Per particle: the estimate of its own label it gave the largest share to (-1: none), and
+    // that share (see distinguish_estimate_labels).
+    best_estimate_.assign(N, -1);
+    best_share_.assign(N, 0.0);
     std::unordered_map<Label, double> label_share;
-    for (std::size_t j = 0; j < m; ++j) {
-      if (!(W[j] > M.extraction_threshold)) continue;
-      label_share.clear();
+    for (std::size_t j0 = 0; j0 < m; j0 += block) {
+      const std::size_t B = std::min(block, m - j0);
+      c.assign(B, kNegInf);
+      for (std::size_t i = 0; i < N; ++i)
+        for (std::size_t b = 0; b < B; ++b)
+          for (std::size_t u = 0; u < L; ++u) c[b] = std::max(c[b], log_term(i, u, j0 + b));
+      e.assign(N * B, 0.0);
+      sum_we.assign(B, 0.0);
       for (std::size_t i = 0; i < N; ++i) {
-        const double share = share_of(i, j);
-        if (share > 0.0) label_share[particles_.label[i]] += share;
-      }
-      Label best = kNoLabel;
-      double best_share = -1.0;
-      for (const auto& [label, share] : label_share)
-        if (share > best_share || (share == best_share && label < best)) {
-          best = label;
-          best_share = share;
+        double* row = e.data() + i * B;
+        for (std::size_t b = 0; b < B; ++b) {
+          if (c[b] == kNegInf) continue;
+          double g = 0.0;
+          for (std::size_t u = 0; u < L; ++u) {
+            // Below e^-700 of the best particle's likelihood a term is negligible: skip its exp.
+            const double log_ratio = log_term(i, u, j0 + b) - c[b];
+            if (log_ratio > -700.0) g += std::exp(log_ratio);
+          }
+          row[b] = g;
+          sum_we[b] += particles_.w[i] * g;
         }
-      TargetEstimate est;
-      est.x = weighted_sum.col(static_cast<Eigen::Index>(j)) / W[j];
-      est.label = best;
-      est.w = W[j];
-      estimates_.push_back(std::move(est));
-      estimate_z_.push_back(j);
+      }
+      // r_j = 1 / (kappa exp(-c_j) / p_D + sum_i w_i e_ij), with the clutter term from the log
+      // domain (adding logs would lose sum_i w_i e_ij to rounding when c_j is huge).
+      r.assign(B, 0.0);
+      for (std::size_t b = 0; b < B; ++b) {
+        if (!(sum_we[b] > 0.0) || c[b] == kNegInf || M.p_D == 0.0) continue;
+        const double log_clutter = M.log_kappa - std::log(M.p_D) - c[b];
+        const double clutter =
+            log_clutter > 700.0 ? std::numeric_limits<double>::infinity() : std::exp(log_clutter);
+        r[b] = 1.0 / (clutter + sum_we[b]);
+      }
+
+      // w_i <- w_i (1 - p_D) + sum_j w_i p_D g(z_j|x_i) / D_j; W_j sums the shares of z_j, and
+      // the share-weighted particle sums give the extracted means.
+      W.assign(B, 0.0);
+      weighted_sum.setZero(M.nx, static_cast<Eigen::Index>(B));
+      const auto share_of = [&](std::size_t i, std::size_t b) {
+        return particles_.w[i] * e[i * B + b] * r[b];
+      };
+      for (std::size_t i = 0; i < N; ++i) {
+        double w = w_updated[i];
+        for (std::size_t b = 0; b < B; ++b) {
+          const double share = share_of(i, b);
+          if (share == 0.0) continue;
+          w += share;
+          W[b] += share;
+          weighted_sum.col(static_cast<Eigen::Index>(b)) +=
+              share * particles_.x.col(static_cast<Eigen::Index>(i));
+        }
+        w_updated[i] = w;
+      }
+
+      // Extraction (Ristic, Clark & Vo 2010): W_j above the threshold gives the mean of the
+      // particles weighted by their share of W_j; its label is the label with the largest share.
+      for (std::size_t b = 0; b < B; ++b) {
+        if (!(W[b] > M.extraction_threshold)) continue;
+        label_share.clear();
+        for (std::size_t i = 0; i < N; ++i) {
+          const double share = share_of(i, b);
+          if (share > 0.0) label_share[particles_.label[i]] += share;
+        }
+        Label best = kNoLabel;
+        double best_share = -1.0;
+        for (const auto& [label, share] : label_share)
+          if (share > best_share || (share == best_share && label < best)) {
+            best = label;
+            best_share = share;
+          }
+        TargetEstimate est;
+        est.x = weighted_sum.col(static_cast<Eigen::Index>(b)) / W[b];
+        est.label = best;
+        est.w = W[b];
+        const auto q = static_cast<std::ptrdiff_t>(estimates_.size());
+        estimates_.push_back(std::move(est));
+        if (best == kNoLabel) continue;
+        // Ties go to the heavier estimate, then to the earlier: the order in which
+        // distinguish_estimate_labels lets them keep the label.
+        for (std::size_t i = 0; i < N; ++i) {
+          if (particles_.label[i] != best) continue;
+          const double share = share_of(i, b);
+          const std::ptrdiff_t held = best_estimate_[i];
+          if (share > 0.0 &&
+              (held < 0 || share > best_share_[i] ||
+               (share == best_share_[i] && W[b] > estimates_[static_cast<std::size_t>(held)].w))) {
+            best_estimate_[i] = q;
+            best_share_[i] = share;
+          }
+        }
+      }
     }
-    distinguish_estimate_labels(share_of);
+    distinguish_estimate_labels();
     particles_.w = std::move(w_updated);
   }
 
   // One cluster can explain two measurements, so two estimates can take one label. The heaviest
   // (ties: the first) keeps it; each other takes a fresh label, and so do the particles of that
-  // label whose largest share among the estimates holding it went to that estimate, so the new
-  // label stays with its part of the cluster when it is resampled (ALGORITHMS.md section 5,
-  // decision on labels). The estimates of one scan then carry distinct labels.
-  template <class ShareOf>
-  void distinguish_estimate_labels(ShareOf&& share_of) {
+  // label whose largest share among the estimates holding it went to that estimate
+  // (best_estimate_), so the new label stays with its part of the cluster when it is resampled
+  // (ALGORITHMS.md section 5, decision on labels). The estimates of one scan then carry distinct
+  // labels.
+  void distinguish_estimate_labels() {
     const std::size_t E = estimates_.size();
     std::vector<std::size_t> by_label(E);
-    for (std::size_t e = 0; e < E; ++e) by_label[e] = e;
+    for (std::size_t q = 0; q < E; ++q) by_label[q] = q;
     std::sort(by_label.begin(), by_label.end(), [&](std::size_t a, std::size_t b) {
       const TargetEstimate &x = estimates_[a], &y = estimates_[b];
       if (x.label != y.label) return x.label < y.label;
       return x.w > y.w || (x.w == y.w && a < b);  // the label's keeper first
     });
+    bool renamed = false;
     for (std::size_t first = 0; first < E;) {
       std::size_t last = first + 1;
       while (last < E && estimates_[by_label[last]].label == estimates_[by_label[first]].label) ++last;
       if (last - first > 1 && estimates_[by_label[first]].label != kNoLabel) {
-        const Label shared = estimates_[by_label[first]].label;
         for (std::size_t g = first + 1; g < last; ++g) estimates_[by_label[g]].label = next_label_++;
-        for (std::size_t i = 0; i < particles_.size(); ++i) {
-          if (particles_.label[i] != shared) continue;
-          std::size_t owner = by_label[first];
-          double owner_share = share_of(i, estimate_z_[owner]);
-          for (std::size_t g = first + 1; g < last; ++g) {
-            const double share = share_of(i, estimate_z_[by_label[g]]);
-            if (share > owner_share) owner = by_label[g], owner_share = share;
-          }
-          particles_.label[i] = estimates_[owner].label;
-        }
+        renamed = true;
       }
       first = last;
     }
+    if (!renamed) return;
+    for (std::size_t i = 0; i < particles_.size(); ++i)
+      if (best_estimate_[i] >= 0)
+        particles_.label[i] = estimates_[static_cast<std::size_t>(best_estimate_[i])].label;
   }
 
   // Section 5 resample: systematic, to min(ceil(rho W), N_max) particles of weight W / N.
@@ -552,7 +572,6 @@ class SmcFilter final : public SmcPhdFilter {
     for (Label l : particles_.label) next_label_ = std::max(next_label_, l + 1);
     births_pending_ = false;
     estimates_.clear();
-    estimate_z_.clear();
   }
 
  private:
@@ -568,7 +587,10 @@ class SmcFilter final : public SmcPhdFilter {
   Label next_label_ = 1;
   bool births_pending_ = false;
   std::vector<TargetEstimate> estimates_;
-  std::vector<std::size_t> estimate_z_;  // per estimate: the measurement whose W_z it reports
+  // Per particle, in the last update: see its extraction.
+  std::vector<std::ptrdiff_t> best_estimate_;
+  std::vector<double> best_share_;
+  static constexpr std::size_t kBlockEntries = std::size_t{1} << 22;  // 32 MB of likelihood ratios
 };
 
 template <int NX, int NZ>
