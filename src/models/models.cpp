@@ -107,7 +107,8 @@ void TrackingModel::validate() const {
   const Eigen::Index nx = state_dim();
   for (std::size_t s = 0; s < spawns.size(); ++s) {
     const std::string which = "spawn " + std::to_string(s + 1);
-    if (!(spawns[s].w >= 0.0)) throw InvalidArgument(which + ": weight must be >= 0");
+    if (!(spawns[s].w >= 0.0) || !std::isfinite(spawns[s].w))
+      throw InvalidArgument(which + ": weight must be finite and >= 0");
     require_shape(spawns[s].F, nx, nx, which + " F");
     require_shape(spawns[s].d, nx, 1, which + " d");
     require_psd(spawns[s].Q, nx, which + " Q");
