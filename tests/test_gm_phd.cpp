@@ -1,7 +1,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
+#include <string>
 
+#include "imfphd/core/error.hpp"
 #include "imfphd/filters/phd_filter.hpp"
 #include "imfphd/gaussian/gaussian.hpp"
 #include "imfphd/sim/scenario.hpp"
@@ -216,6 +219,30 @@ TEST(GmPhd, ReducePrunesTheMixtureSetByTheCallerAndAfterPrediction) {
     EXPECT_FALSE(filter->intensity().empty());
     for (const auto& c : filter->intensity()) EXPECT_GE(c.w, 1e-3);
   }
+}
+
+// A NaN or infinite measurement would fall outside every gate and vanish without a word.
+TEST(GmPhd, UpdateRejectsNonFiniteMeasurementsNamingTheMeasurement) {
+  TrackingModel cv3 = single_target_model(0.9, 1.0);  // and a 6-state, 3-D model (the dynamic path)
+  cv3.motion.F = Matrix::Identity(6, 6);
+  cv3.motion.Q = 0.01 * Matrix::Identity(6, 6);
+  cv3.measurement.H = Matrix::Identity(3, 6);
+  cv3.measurement.noise = GaussianMixture::single(Vector::Zero(3), Matrix::Identity(3, 3));
+  cv3.clutter.region.boxes = {Box{Vector::Zero(3), Vector::Constant(3, 100.0)}};
+  for (const TrackingModel& model : {paper_scenario().model, cv3})
+    for (FilterKind kind : {FilterKind::kGmPhdNominal, FilterKind::kImfGmPhd, FilterKind::kMixtureGmPhd})
+      for (double bad :
+           {std::numeric_limits<double>::quiet_NaN(), -std::numeric_limits<double>::infinity()}) {
+        MeasurementSet Z = MeasurementSet::Constant(model.measurement_dim(), 3, 50.0);
+        Z(0, 2) = bad;
+        auto filter = make_filter(kind, model);
+        try {
+          filter->step(Z);
+          ADD_FAILURE() << filter_name(kind) << " accepted a measurement with " << bad;
+        } catch (const InvalidArgument& e) {
+          EXPECT_STREQ(e.what(), "update: measurement 3 has a non-finite coordinate");
+        }
+      }
 }
 
 }  // namespace

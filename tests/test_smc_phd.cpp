@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "imfphd/core/error.hpp"
 #include "imfphd/filters/smc_phd.hpp"
@@ -418,6 +419,24 @@ TEST(SmcPhd, RejectsMeasurementsOfTheWrongDimension) {
   auto filter = make_smc_phd_filter(small_paper_model(1));
   filter->predict();
   EXPECT_THROW(filter->update(MeasurementSet::Zero(3, 2)), InvalidArgument);
+}
+
+TEST(SmcPhd, RejectsNonFiniteMeasurements) {
+  const TrackingModel model = small_paper_model(1);
+  for (double bad : {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity()}) {
+    MeasurementSet Z = MeasurementSet::Constant(2, 3, 50.0);
+    Z(1, 1) = bad;
+    auto filter = make_smc_phd_filter(model);
+    filter->predict();
+    try {
+      filter->update(Z);
+      ADD_FAILURE() << "update accepted a measurement with " << bad;
+    } catch (const InvalidArgument& e) {
+      EXPECT_STREQ(e.what(), "update: measurement 2 has a non-finite coordinate");
+    }
+    Rng rng(1);
+    EXPECT_THROW(draw_birth_particles(model, Z, rng), InvalidArgument);
+  }
 }
 
 }  // namespace

@@ -2,6 +2,7 @@
 #include "imfphd/core/error.hpp"
 #include "imfphd/filters/gm_engine.hpp"
 #include "imfphd/filters/phd_filter.hpp"
+#include "measurement_checks.hpp"
 
 namespace imfphd {
 namespace {
@@ -14,9 +15,7 @@ class GmFilter final : public GmPhdFilter {
   FilterKind kind() const override { return kind_; }
   void predict() override { engine_.predict(); }
   void update(const MeasurementSet& Z) override {
-    if (Z.rows() != engine_.model().H.rows() && Z.cols() > 0)
-      throw InvalidArgument("update: measurements have " + std::to_string(Z.rows()) + " rows, the model expects " +
-                            std::to_string(engine_.model().H.rows()));
+    require_valid_measurements(Z, engine_.model().H.rows(), "update");
     MeasurementColumns<NZ> columns(engine_.model().H.rows(), Z.cols());
     if (Z.cols() > 0) columns = Z;
     engine_.update(columns);

@@ -11,6 +11,7 @@
 #include "imfphd/filters/gm_engine.hpp"
 #include "imfphd/gaussian/gaussian.hpp"
 #include "imfphd/gaussian/kalman.hpp"
+#include "measurement_checks.hpp"
 
 namespace imfphd {
 
@@ -340,9 +341,7 @@ class SmcFilter final : public SmcPhdFilter {
 
   void update(const MeasurementSet& Z_in) override {
     const Model& M = *model_;
-    if (Z_in.rows() != M.nz && Z_in.cols() > 0)
-      throw InvalidArgument("update: measurements have " + std::to_string(Z_in.rows()) +
-                            " rows, the model expects " + std::to_string(M.nz));
+    require_valid_measurements(Z_in, M.nz, "update");
     MeasurementColumns Z(M.nz, Z_in.cols());
     if (Z_in.cols() > 0) Z = Z_in;
     if (births_pending_) {
@@ -532,8 +531,7 @@ class SmcFilter final : public SmcPhdFilter {
 template <int NX, int NZ>
 ParticleSet draw_births_as_set(const TrackingModel& model, const MeasurementSet& Z, Rng& rng) {
   const SmcModel<NX, NZ> m(model);
-  if (Z.rows() != m.nz && Z.cols() > 0)
-    throw InvalidArgument("draw_birth_particles: measurements have the wrong rows");
+  require_valid_measurements(Z, m.nz, "draw_birth_particles");
   Eigen::Matrix<double, NZ, Eigen::Dynamic> columns(m.nz, Z.cols());
   if (Z.cols() > 0) columns = Z;
   Particles<NX> out;

@@ -19,7 +19,8 @@ class PhdFilter {
   virtual FilterKind kind() const = 0;
   virtual void predict() = 0;
   // GM filters do not build the terms whose weight is below the prune threshold T: reduce()
-  // would drop them first, so the reduced intensity is the same.
+  // would drop them first, so the reduced intensity is the same. Throws InvalidArgument when Z
+  // has columns but not measurement_dim() rows, or a measurement has a NaN or infinite coordinate.
   virtual void update(const MeasurementSet& Z) = 0;
   // GM filters: prune, merge, cap. Particle filters: resample.
   virtual void reduce() = 0;
