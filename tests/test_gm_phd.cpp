@@ -3,11 +3,13 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <vector>
 
 #include "imfphd/core/error.hpp"
 #include "imfphd/filters/phd_filter.hpp"
 #include "imfphd/gaussian/gaussian.hpp"
 #include "imfphd/sim/scenario.hpp"
+#include "imfphd/sim/simulate.hpp"
 
 namespace imfphd {
 namespace {
@@ -243,6 +245,69 @@ TEST(GmPhd, UpdateRejectsNonFiniteMeasurementsNamingTheMeasurement) {
           EXPECT_STREQ(e.what(), "update: measurement 3 has a non-finite coordinate");
         }
       }
+}
+
+// The engine reads every component's per-model moments for every noise model: a prior with too
+// few of them, or of another dimension, was read out of bounds (and crashed).
+TEST(GmPhd, SetIntensityRejectsInvalidComponentsAndKeepsTheIntensity) {
+  TrackingModel model = paper_scenario().model;
+  model.imf.transition = Matrix::Constant(2, 2, 0.5);
+  IntensityComponent good;
+  good.w = 0.7;
+  good.m = Vector{{20.0, 1.0, 20.0, 1.0}};
+  good.P = Matrix::Identity(4, 4);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  struct Case {
+    FilterKind kind;
+    std::string expected;
+    IntensityComponent c;
+  };
+  std::vector<Case> cases(7, Case{FilterKind::kImfGmPhd, "", good});
+  cases[0].c.w = nan;
+  cases[0].expected = "set_intensity: component 2: weight must be finite and >= 0";
+  cases[1].c.m(1) = nan;
+  cases[1].expected = "set_intensity: component 2 mean is not finite";
+  cases[2].c.P(0, 0) = -1.0;
+  cases[2].expected = "set_intensity: component 2 covariance is not symmetric positive definite";
+  cases[3].c.models = {{1.0, good.m, good.P}};
+  cases[3].expected = "set_intensity: component 2: has 1 per-model moments, the model has 2 noise components";
+  cases[4].c.models.assign(2, {0.5, Vector::Zero(3), Matrix::Identity(3, 3)});
+  cases[4].expected = "set_intensity: component 2 model 1 must have state dimension 4";
+  cases[5].c.models.assign(2, {nan, good.m, good.P});
+  cases[5].expected = "set_intensity: component 2 model 1: theta must be in [0, 1]";
+  cases[6].kind = FilterKind::kMixtureGmPhd;
+  cases[6].c.models.assign(2, {0.5, good.m, good.P});
+  cases[6].expected =
+      "set_intensity: component 2: has per-model moments, which only IMF-GM-PHD under a non-default "
+      "transition matrix carries";
+  for (const auto& [kind, expected, c] : cases) {
+    auto filter = make_gm_filter(kind, model);
+    filter->set_intensity({good});
+    try {
+      filter->set_intensity({good, c});
+      ADD_FAILURE() << "accepted, expected: " << expected;
+    } catch (const InvalidArgument& e) {
+      EXPECT_EQ(std::string(e.what()), expected);
+    }
+    ASSERT_EQ(filter->intensity().size(), 1u) << expected;
+    EXPECT_EQ(filter->intensity()[0].w, good.w);
+  }
+}
+
+// What intensity() hands out passes set_intensity's checks, per-model moments included.
+TEST(GmPhd, SetIntensityAcceptsTheFiltersOwnIntensity) {
+  Scenario scenario = paper_scenario();
+  scenario.model.imf.transition = (Matrix(2, 2) << 0.9, 0.1, 0.2, 0.8).finished();
+  scenario.noise_fit.oracle = true;
+  const SimulatedRun run = simulate_run(scenario, 3, 0);
+  for (FilterKind kind : {FilterKind::kImfGmPhd, FilterKind::kMixtureGmPhd}) {
+    auto filter = make_gm_filter(kind, scenario.model);
+    auto copy = make_gm_filter(kind, scenario.model);
+    for (int k = 1; k <= 60; ++k) {
+      filter->step(run.measurements.at(k));
+      ASSERT_NO_THROW(copy->set_intensity(filter->intensity())) << filter_name(kind) << " scan " << k;
+    }
+  }
 }
 
 }  // namespace

@@ -1,7 +1,11 @@
 // The Gaussian-mixture filters behind the PhdFilter interface, on fixed 4/2 or dynamic sizes.
+#include <cmath>
+#include <string>
+
 #include "imfphd/core/error.hpp"
 #include "imfphd/filters/gm_engine.hpp"
 #include "imfphd/filters/phd_filter.hpp"
+#include "imfphd/gaussian/gaussian.hpp"
 #include "measurement_checks.hpp"
 
 namespace imfphd {
@@ -44,9 +48,8 @@ class GmFilter final : public GmPhdFilter {
   void set_intensity(const std::vector<IntensityComponent>& components) override {
     std::vector<GmComponent<NX>> in;
     Label next = engine_.next_label();
+    for (std::size_t i = 0; i < components.size(); ++i) check_component(components[i], i);
     for (const auto& d : components) {
-      if (d.m.size() != engine_.model().F.rows() || d.P.rows() != d.m.size() || d.P.cols() != d.m.size())
-        throw InvalidArgument("set_intensity: component has the wrong state dimension");
       GmComponent<NX> c;
       c.w = d.w;
       c.m = d.m;
@@ -63,6 +66,37 @@ class GmFilter final : public GmPhdFilter {
   }
 
  private:
+  // The engine reads a component's per-model moments for every noise model, so they must match.
+  void check_component(const IntensityComponent& d, std::size_t i) const {
+    const Eigen::Index nx = engine_.model().F.rows();
+    const std::string which = "set_intensity: component " + std::to_string(i + 1);
+    const auto check_moments = [&](const Vector& m, const Matrix& P, const std::string& what) {
+      if (m.size() != nx || P.rows() != nx || P.cols() != nx)
+        throw InvalidArgument(what + " must have state dimension " + std::to_string(nx));
+      if (!m.allFinite()) throw InvalidArgument(what + " mean is not finite");
+      if (!is_symmetric_positive_definite(P))
+        throw InvalidArgument(what + " covariance is not symmetric positive definite");
+    };
+    if (!(d.w >= 0.0) || !std::isfinite(d.w))
+      throw InvalidArgument(which + ": weight must be finite and >= 0");
+    check_moments(d.m, d.P, which);
+    if (d.models.empty()) return;
+    const std::size_t L = engine_.model().noise.size();
+    if (!engine_.tracks_models())
+      throw InvalidArgument(which +
+                            ": has per-model moments, which only IMF-GM-PHD under a non-default "
+                            "transition matrix carries");
+    if (d.models.size() != L)
+      throw InvalidArgument(which + ": has " + std::to_string(d.models.size()) +
+                            " per-model moments, the model has " + std::to_string(L) + " noise components");
+    for (std::size_t u = 0; u < L; ++u) {
+      const std::string model = which + " model " + std::to_string(u + 1);
+      if (!(d.models[u].theta >= 0.0 && d.models[u].theta <= 1.0 + 1e-9))  // a merge's mean may round above 1
+        throw InvalidArgument(model + ": theta must be in [0, 1]");
+      check_moments(d.models[u].m, d.models[u].P, model);
+    }
+  }
+
   FilterKind kind_;
   GmPhdEngine<NX, NZ> engine_;
 };

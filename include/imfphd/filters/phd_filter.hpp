@@ -46,6 +46,10 @@ class GmPhdFilter : public PhdFilter {
  public:
   virtual std::vector<IntensityComponent> intensity() const = 0;
   // Replaces the intensity (for example a prior); components without a label get fresh ones.
+  // Throws InvalidArgument, leaving the intensity as it was, unless every component has a finite
+  // weight >= 0, a finite mean of the state dimension and a symmetric positive-definite covariance,
+  // and its per-model moments are empty or, where the filter carries them (IMF-GM-PHD under a
+  // non-default transition matrix), one per noise model with theta in [0, 1] and valid moments.
   virtual void set_intensity(const std::vector<IntensityComponent>& components) = 0;
 };
 
