@@ -3,6 +3,8 @@
 // again on two threads.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "imfphd/filters/gm_engine.hpp"
 #include "imfphd/sim/simulate.hpp"
 
@@ -203,6 +205,41 @@ TEST(EngineExactness, CopyMidRunContinuesExactlyAsTheOriginal) {
         expect_same(original, assigned, k);
       }
       EXPECT_GT(original.components().size(), 100u);
+    }
+}
+
+// The engine on dynamic sizes (the path of every model but 4/2) against the fixed 4/2 one on the
+// paper scenario: the same components, to round-off, and the same labels after every scan, also
+// under a general IMF transition matrix (per-model moments carried over scans).
+TEST(EngineExactness, DynamicSizeEngineMatchesTheFixedSizeOneOnThePaperScenario) {
+  using DynamicEngine = GmPhdEngine<Eigen::Dynamic, Eigen::Dynamic>;
+  Scenario s = paper_scenario();
+  const auto sim = simulate_run(s, 7, 0);
+  TrackingModel general = s.model;
+  general.imf.transition = (Matrix(2, 2) << 0.9, 0.1, 0.2, 0.8).finished();
+  for (const TrackingModel& model : {s.model, general})
+    for (GmUpdateRule rule : {GmUpdateRule::kMixture, GmUpdateRule::kImf}) {
+      Engine fixed(GmModel<4, 2>::from(model), rule);
+      DynamicEngine dynamic(GmModel<Eigen::Dynamic, Eigen::Dynamic>::from(model), rule);
+      for (int k = 1; k <= 60; ++k) {
+        const MeasurementSet& Z = sim.measurements.at(k);
+        fixed.predict();
+        fixed.update(columns(Z));
+        fixed.reduce();
+        dynamic.predict();
+        dynamic.update(MeasurementColumns<Eigen::Dynamic>(Z));
+        dynamic.reduce();
+        ASSERT_EQ(fixed.components().size(), dynamic.components().size()) << "scan " << k;
+        for (std::size_t j = 0; j < fixed.components().size(); ++j) {
+          const auto& x = fixed.components()[j];
+          const auto& y = dynamic.components()[j];
+          ASSERT_NEAR(x.w, y.w, 1e-9 * std::max(1.0, x.w)) << "scan " << k << " component " << j;
+          ASSERT_EQ(x.label, y.label) << "scan " << k << " component " << j;
+          ASSERT_LT((x.m - y.m).norm(), 1e-9 * std::max(1.0, x.m.norm())) << "scan " << k;
+          ASSERT_LT((x.P - y.P).norm(), 1e-9 * std::max(1.0, x.P.norm())) << "scan " << k;
+          ASSERT_EQ(x.models.size(), y.models.size()) << "scan " << k;
+        }
+      }
     }
 }
 
