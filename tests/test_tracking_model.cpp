@@ -29,5 +29,16 @@ TEST(TrackingModel, SpawnWeightMustBeFinite) {
   EXPECT_EQ(validation_error(model), "");
 }
 
+// An infinite prune or extraction threshold passed and left every filter silently empty.
+TEST(TrackingModel, PruneAndExtractionThresholdsMustBeFinite) {
+  const double inf = std::numeric_limits<double>::infinity();
+  TrackingModel model = paper_scenario().model;
+  model.reduction.prune_threshold = inf;
+  EXPECT_EQ(validation_error(model), "reduction.prune_threshold must be finite and >= 0");
+  model = paper_scenario().model;
+  model.extraction.weight_threshold = inf;
+  EXPECT_EQ(validation_error(model), "extraction.weight_threshold must be finite and >= 0");
+}
+
 }  // namespace
 }  // namespace imfphd

@@ -116,12 +116,14 @@ void TrackingModel::validate() const {
   birth.validate(nx);
   measurement.validate(nx);
   clutter.validate(measurement_dim());
-  if (!(reduction.prune_threshold >= 0.0)) throw InvalidArgument("reduction.prune_threshold must be >= 0");
+  if (!(reduction.prune_threshold >= 0.0) || !std::isfinite(reduction.prune_threshold))
+    throw InvalidArgument("reduction.prune_threshold must be finite and >= 0");
   if (!(reduction.merge_threshold >= 0.0)) throw InvalidArgument("reduction.merge_threshold must be >= 0");
   if (reduction.max_components < 1) throw InvalidArgument("reduction.max_components must be >= 1");
   if (!(gating.probability > 0.0 && gating.probability < 1.0))
     throw InvalidArgument("gating.probability must be in (0, 1)");
-  if (!(extraction.weight_threshold >= 0.0)) throw InvalidArgument("extraction.weight_threshold must be >= 0");
+  if (!(extraction.weight_threshold >= 0.0) || !std::isfinite(extraction.weight_threshold))
+    throw InvalidArgument("extraction.weight_threshold must be finite and >= 0");
   if (imf.transition) {
     const auto L = static_cast<Eigen::Index>(measurement.noise.size());
     require_shape(*imf.transition, L, L, "imf.transition");
