@@ -114,7 +114,8 @@ void TrackingModel::validate() const {
   const Eigen::Index nx = state_dim();
   for (std::size_t s = 0; s < spawns.size(); ++s) {
     const std::string which = "spawn " + std::to_string(s + 1);
-    if (!(spawns[s].w >= 0.0)) throw InvalidArgument(which + ": weight must be >= 0");
+    if (!(spawns[s].w >= 0.0) || !std::isfinite(spawns[s].w))
+      throw InvalidArgument(which + ": weight must be finite and >= 0");
     require_shape(spawns[s].F, nx, nx, which + " F");
     require_shape(spawns[s].d, nx, 1, which + " d");
     require_psd(spawns[s].Q, nx, which + " Q");
@@ -122,12 +123,14 @@ void TrackingModel::validate() const {
   birth.validate(nx);
   measurement.validate(nx);
   clutter.validate(measurement_dim());
-  if (!(reduction.prune_threshold >= 0.0)) throw InvalidArgument("reduction.prune_threshold must be >= 0");
+  if (!(reduction.prune_threshold >= 0.0) || !std::isfinite(reduction.prune_threshold))
+    throw InvalidArgument("reduction.prune_threshold must be finite and >= 0");
   if (!(reduction.merge_threshold >= 0.0)) throw InvalidArgument("reduction.merge_threshold must be >= 0");
   if (reduction.max_components < 1) throw InvalidArgument("reduction.max_components must be >= 1");
   if (!(gating.probability > 0.0 && gating.probability < 1.0))
     throw InvalidArgument("gating.probability must be in (0, 1)");
-  if (!(extraction.weight_threshold >= 0.0)) throw InvalidArgument("extraction.weight_threshold must be >= 0");
+  if (!(extraction.weight_threshold >= 0.0) || !std::isfinite(extraction.weight_threshold))
+    throw InvalidArgument("extraction.weight_threshold must be finite and >= 0");
   if (imf.transition) {
     const auto L = static_cast<Eigen::Index>(measurement.noise.size());
     require_shape(*imf.transition, L, L, "imf.transition");

@@ -19,7 +19,8 @@ class PhdFilter {
   virtual FilterKind kind() const = 0;
   virtual void predict() = 0;
   // GM filters do not build the terms whose weight is below the prune threshold T: reduce()
-  // would drop them first, so the reduced intensity is the same.
+  // would drop them first, so the reduced intensity is the same. Throws InvalidArgument when Z
+  // has columns but not measurement_dim() rows, or a measurement has a NaN or infinite coordinate.
   virtual void update(const MeasurementSet& Z) = 0;
   // GM filters: prune, merge, cap. Particle filters: resample.
   virtual void reduce() = 0;
@@ -45,6 +46,10 @@ class GmPhdFilter : public PhdFilter {
  public:
   virtual std::vector<IntensityComponent> intensity() const = 0;
   // Replaces the intensity (for example a prior); components without a label get fresh ones.
+  // Throws InvalidArgument, leaving the intensity as it was, unless every component has a finite
+  // weight >= 0, a finite mean of the state dimension and a symmetric positive-definite covariance,
+  // and its per-model moments are empty or, where the filter carries them (IMF-GM-PHD under a
+  // non-default transition matrix), one per noise model with theta in [0, 1] and valid moments.
   virtual void set_intensity(const std::vector<IntensityComponent>& components) = 0;
 };
 
