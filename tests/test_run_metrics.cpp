@@ -155,6 +155,20 @@ TEST(RunMetrics, RejectsMismatchedScanCountsAndBadParameters) {
   EXPECT_THROW(evaluate_run(Truth{}, EstimateHistory{}, huge_p), InvalidArgument);
   huge_p.p = 236.0;
   EXPECT_NO_THROW(validate(huge_p));
+  // c^p below the normal doubles would print GOSPA parts of 0: refused too, naming both.
+  MetricParameters tiny_c;
+  tiny_c.c = 1e-200;
+  tiny_c.p = 2.0;
+  try {
+    validate(tiny_c);
+    FAIL() << "expected InvalidArgument";
+  } catch (const InvalidArgument& e) {
+    const std::string message = e.what();
+    EXPECT_NE(message.find("c = 1e-200"), std::string::npos) << message;
+    EXPECT_NE(message.find("smallest normal"), std::string::npos) << message;
+  }
+  tiny_c.p = 1.0;
+  EXPECT_NO_THROW(validate(tiny_c));
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 #include "imfphd/metrics/run_metrics.hpp"
 
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include "imfphd/core/error.hpp"
@@ -85,6 +86,11 @@ void validate(const MetricParameters& params) {
     throw InvalidArgument("metrics: c^p exceeds the largest double (c = " + format_number(params.c) +
                           ", p = " + format_number(params.p) +
                           "), and the GOSPA parts are p-th powers: choose a smaller c or p");
+  // A c^p below the smallest normal double rounds the GOSPA parts (multiples of c^p / 2) to 0.
+  if (std::pow(params.c, params.p) < std::numeric_limits<double>::min())
+    throw InvalidArgument("metrics: c^p is below the smallest normal double (c = " + format_number(params.c) +
+                          ", p = " + format_number(params.p) +
+                          "), and the GOSPA parts are p-th powers: choose a larger c or a smaller p");
 }
 
 RunMetrics evaluate_run(const Truth& truth, const EstimateHistory& estimates,

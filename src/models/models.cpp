@@ -10,7 +10,9 @@
 namespace imfphd {
 namespace {
 
-bool is_probability(double p) { return p >= 0.0 && p <= 1.0; }
+bool is_probability(double p) {
+  return p >= 0.0 && p <= 1.0;
+}
 
 void require_shape(const Matrix& M, Eigen::Index rows, Eigen::Index cols, const std::string& what) {
   if (M.rows() != rows || M.cols() != cols)
@@ -28,7 +30,8 @@ void require_spd(const Matrix& M, Eigen::Index n, const std::string& what) {
 void require_psd(const Matrix& M, Eigen::Index n, const std::string& what) {
   require_shape(M, n, n, what);
   const double scale = std::max(1.0, M.cwiseAbs().maxCoeff());
-  if ((M - M.transpose()).cwiseAbs().maxCoeff() > 1e-9 * scale) throw InvalidArgument(what + " is not symmetric");
+  if ((M - M.transpose()).cwiseAbs().maxCoeff() > 1e-9 * scale)
+    throw InvalidArgument(what + " is not symmetric");
   const Eigen::SelfAdjointEigenSolver<Matrix> eig(M);
   if (eig.eigenvalues().minCoeff() < -1e-12 * scale)
     throw InvalidArgument(what + " is not positive semi-definite");
@@ -57,9 +60,12 @@ void Region::validate() const {
   for (std::size_t i = 0; i < boxes.size(); ++i) {
     const auto& b = boxes[i];
     const std::string which = "region box " + std::to_string(i + 1);
-    if (b.lower.size() != dim() || b.upper.size() != dim()) throw InvalidArgument(which + ": dimension mismatch");
-    if (!b.lower.allFinite() || !b.upper.allFinite()) throw InvalidArgument(which + ": bounds are not finite");
-    if (!(b.upper.array() > b.lower.array()).all()) throw InvalidArgument(which + ": upper must exceed lower");
+    if (b.lower.size() != dim() || b.upper.size() != dim())
+      throw InvalidArgument(which + ": dimension mismatch");
+    if (!b.lower.allFinite() || !b.upper.allFinite())
+      throw InvalidArgument(which + ": bounds are not finite");
+    if (!(b.upper.array() > b.lower.array()).all())
+      throw InvalidArgument(which + ": upper must exceed lower");
   }
 }
 
@@ -80,7 +86,8 @@ void BirthModel::validate(Eigen::Index state_dim) const {
   for (std::size_t b = 0; b < components.size(); ++b) {
     const auto& c = components[b];
     const std::string which = "birth component " + std::to_string(b + 1);
-    if (!(c.weight >= 0.0) || !std::isfinite(c.weight)) throw InvalidArgument(which + ": weight must be >= 0");
+    if (!(c.weight >= 0.0) || !std::isfinite(c.weight))
+      throw InvalidArgument(which + ": weight must be >= 0");
     require_shape(c.mean, state_dim, 1, which + " mean");
     require_spd(c.covariance, state_dim, which + " covariance");
   }
@@ -95,7 +102,9 @@ void MeasurementModel::validate(Eigen::Index state_dim) const {
   } catch (const InvalidArgument& e) {
     throw InvalidArgument(std::string("measurement noise: ") + e.what());
   }
-  if (noise.dim() != H.rows()) throw InvalidArgument("measurement noise dimension differs from H's rows");
+  if (noise.dim() != H.rows())
+    throw InvalidArgument("measurement noise dimension " + std::to_string(noise.dim()) +
+                          " differs from H's " + std::to_string(H.rows()) + " rows");
 }
 
 double ClutterModel::intensity() const {
@@ -106,7 +115,8 @@ double ClutterModel::intensity() const {
 void ClutterModel::validate(Eigen::Index measurement_dim) const {
   if (!(rate >= 0.0) || !std::isfinite(rate)) throw InvalidArgument("clutter.rate must be finite and >= 0");
   region.validate();
-  if (region.dim() != measurement_dim) throw InvalidArgument("clutter region dimension differs from the measurement's");
+  if (region.dim() != measurement_dim)
+    throw InvalidArgument("clutter region dimension differs from the measurement's");
 }
 
 void TrackingModel::validate() const {
