@@ -14,7 +14,8 @@ namespace {
 template <int NX, int NZ>
 class GmFilter final : public GmPhdFilter {
  public:
-  GmFilter(FilterKind kind, GmModel<NX, NZ> model, GmUpdateRule rule) : kind_(kind), engine_(std::move(model), rule) {}
+  GmFilter(FilterKind kind, GmModel<NX, NZ> model, GmUpdateRule rule)
+      : kind_(kind), engine_(std::move(model), rule) {}
 
   FilterKind kind() const override { return kind_; }
   void predict() override { engine_.predict(); }
@@ -123,7 +124,8 @@ std::unique_ptr<GmPhdFilter> build(FilterKind kind, const TrackingModel& model) 
     case FilterKind::kSmcPhd:
       break;
   }
-  throw InvalidArgument("make_gm_filter: " + std::string(filter_name(kind)) + " is not a Gaussian-mixture filter");
+  throw InvalidArgument("make_gm_filter: " + std::string(filter_name(kind)) +
+                        " is not a Gaussian-mixture filter");
 }
 
 }  // namespace
