@@ -1,8 +1,7 @@
 #pragma once
 // One Gaussian term w N(x; m, P) of a PHD intensity, with its track label and, for IMF-GM-PHD
 // under a non-default model transition matrix, its per-model probabilities and moments.
-#include <vector>
-
+#include "imfphd/core/compact_vector.hpp"
 #include "imfphd/core/types.hpp"
 #include "imfphd/gaussian/kalman.hpp"
 
@@ -15,15 +14,18 @@ struct ModelMoments {
   StateCovariance<NX> P;
 };
 
+// The fixed-size component is exactly three cache lines (192 bytes, 64-aligned): a scan reads and
+// writes every component several times, and at 208 bytes, 16-aligned, each access touched four.
 template <int NX>
-struct GmComponent {
+struct alignas(NX == Eigen::Dynamic ? alignof(StateVector<NX>) : 64) GmComponent {
   double w = 0.0;
   StateVector<NX> m;
   StateCovariance<NX> P;
   Label label = kNoLabel;
   // Empty except in IMF-GM-PHD with a non-default transition matrix (ALGORITHMS.md 3, step 5).
-  std::vector<ModelMoments<NX>> models;
+  CompactVector<ModelMoments<NX>> models;
 };
+static_assert(sizeof(GmComponent<4>) == 192);
 
 // The dynamic-size component, as the library's public API hands it out.
 using IntensityComponent = GmComponent<Eigen::Dynamic>;

@@ -292,7 +292,8 @@ class GmPhdEngine {
       c.models.resize(L);
       for (std::size_t l = 0; l < L; ++l) c.models[l] = {model_.noise[l].delta, c.m, c.P};
     }
-    std::vector<ModelMoments<NX>> mixed(L);
+    CompactVector<ModelMoments<NX>> mixed;
+    mixed.resize(L);
     for (std::size_t u = 0; u < L; ++u) {
       double c_u = 0.0;
       for (std::size_t l = 0; l < L; ++l)
