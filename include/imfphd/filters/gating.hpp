@@ -32,9 +32,8 @@ struct GatedPairs {
 // kModelsWithDistances) and the least of them: the union of the per-model gates holds z when
 // that least one is within the threshold.
 inline constexpr std::size_t kModelsWithDistances = 16;
-template <int NX, int NZ>
-double least_distance_squared(const UpdateTerms<NX, NZ>* t, std::size_t L, const MeasurementVector<NZ>& z,
-                              double* d2) {
+template <class Terms, int NZ>
+double least_distance_squared(const Terms* t, std::size_t L, const MeasurementVector<NZ>& z, double* d2) {
   double d2_min = std::numeric_limits<double>::infinity();
   for (std::size_t u = 0; u < L; ++u) {
     if (!t[u].valid) continue;
@@ -47,9 +46,9 @@ double least_distance_squared(const UpdateTerms<NX, NZ>* t, std::size_t L, const
 
 // Records the pair (j, z) with log q^u for every model, from the distances d2 of
 // least_distance_squared.
-template <int NX, int NZ>
-void record_pair(const UpdateTerms<NX, NZ>* t, std::size_t L, const MeasurementVector<NZ>& z,
-                 const double* d2, std::uint32_t index, GatedPairs& out) {
+template <class Terms, int NZ>
+void record_pair(const Terms* t, std::size_t L, const MeasurementVector<NZ>& z, const double* d2,
+                 std::uint32_t index, GatedPairs& out) {
   out.z.push_back(index);
   for (std::size_t u = 0; u < L; ++u)
     out.log_q.push_back(
@@ -57,19 +56,20 @@ void record_pair(const UpdateTerms<NX, NZ>* t, std::size_t L, const MeasurementV
                    : -std::numeric_limits<double>::infinity());
 }
 
-// terms[j * L + u] are component j's update terms under model u.
-template <int NX, int NZ>
-void score_pair(const std::vector<UpdateTerms<NX, NZ>>& terms, std::size_t j, std::size_t L,
-                const MeasurementVector<NZ>& z, double threshold, std::uint32_t index, GatedPairs& out) {
-  const UpdateTerms<NX, NZ>* t = terms.data() + j * L;
+// terms[j * L + u] are component j's innovation terms under model u (InnovationTerms, or
+// UpdateTerms, which hold them).
+template <int NX, int NZ, class Terms>
+void score_pair(const std::vector<Terms>& terms, std::size_t j, std::size_t L, const MeasurementVector<NZ>& z,
+                double threshold, std::uint32_t index, GatedPairs& out) {
+  const Terms* t = terms.data() + j * L;
   double d2[kModelsWithDistances];
   if (least_distance_squared(t, L, z, d2) <= threshold) record_pair(t, L, z, d2, index, out);
 }
 
 // Every component against every measurement: the exact reference for the indexed gate.
-template <int NX, int NZ>
-void gate_brute_force(const std::vector<UpdateTerms<NX, NZ>>& terms, std::size_t L,
-                      const MeasurementColumns<NZ>& Z, double threshold, GatedPairs& out) {
+template <int NX, int NZ, class Terms>
+void gate_brute_force(const std::vector<Terms>& terms, std::size_t L, const MeasurementColumns<NZ>& Z,
+                      double threshold, GatedPairs& out) {
   out.models = L;
   out.z.clear();
   out.log_q.clear();
@@ -77,7 +77,7 @@ void gate_brute_force(const std::vector<UpdateTerms<NX, NZ>>& terms, std::size_t
   out.offsets.assign(J + 1, 0);
   double d2[kModelsWithDistances] = {};  // written for every valid model before it is read
   for (std::size_t j = 0; j < J; ++j) {
-    const UpdateTerms<NX, NZ>* t = terms.data() + j * L;
+    const Terms* t = terms.data() + j * L;
     for (Eigen::Index i = 0; i < Z.cols(); ++i) {
       const MeasurementVector<NZ> z = Z.col(i);
       if (least_distance_squared(t, L, z, d2) <= threshold)
@@ -87,9 +87,9 @@ void gate_brute_force(const std::vector<UpdateTerms<NX, NZ>>& terms, std::size_t
   }
 }
 
-template <int NX, int NZ>
-GatedPairs gate_brute_force(const std::vector<UpdateTerms<NX, NZ>>& terms, std::size_t L,
-                            const MeasurementColumns<NZ>& Z, double threshold) {
+template <int NX, int NZ, class Terms>
+GatedPairs gate_brute_force(const std::vector<Terms>& terms, std::size_t L, const MeasurementColumns<NZ>& Z,
+                            double threshold) {
   GatedPairs out;
   gate_brute_force<NX, NZ>(terms, L, Z, threshold, out);
   return out;
@@ -137,8 +137,8 @@ struct GateBox {
                              static_cast<unsigned>(y >= lo[1]) & static_cast<unsigned>(y <= hi[1]));
   }
 };
-template <int NX, int NZ>
-GateBox gate_box(const UpdateTerms<NX, NZ>* t, std::size_t L, double threshold, bool two_d) {
+template <class Terms>
+GateBox gate_box(const Terms* t, std::size_t L, double threshold, bool two_d) {
   const double inf = std::numeric_limits<double>::infinity();
   GateBox box{{inf, two_d ? inf : -inf}, {-inf, two_d ? -inf : inf}};
   bool any = false;
@@ -161,10 +161,10 @@ GateBox gate_box(const UpdateTerms<NX, NZ>* t, std::size_t L, double threshold, 
 // without branches (whether one lies in the box is a coin toss); only those inside are scored,
 // in increasing measurement index with score_pair, so the pairs (and every number computed from
 // them) are exactly those of gate_brute_force.
-template <int NX, int NZ>
-void gate_range_indexed(const std::vector<UpdateTerms<NX, NZ>>& terms, std::size_t L,
-                        const MeasurementColumns<NZ>& Z, double threshold, const GatingWorkspace& ws,
-                        std::size_t first, std::size_t last, GatedPairs& out) {
+template <int NX, int NZ, class Terms>
+void gate_range_indexed(const std::vector<Terms>& terms, std::size_t L, const MeasurementColumns<NZ>& Z,
+                        double threshold, const GatingWorkspace& ws, std::size_t first, std::size_t last,
+                        GatedPairs& out) {
   out.models = L;
   out.z.clear();
   out.log_q.clear();
@@ -193,7 +193,7 @@ void gate_range_indexed(const std::vector<UpdateTerms<NX, NZ>>& terms, std::size
     for (std::size_t c = 0; c < n; ++c) {
       const std::uint32_t i = candidates[c];
       const MeasurementVector<NZ> z = Z.col(static_cast<Eigen::Index>(i));
-      score_pair(terms, j, L, z, threshold, i, out);
+      score_pair<NX, NZ>(terms, j, L, z, threshold, i, out);
     }
     out.offsets[j - first + 1] = out.z.size();
   }
@@ -206,9 +206,9 @@ inline constexpr std::size_t kIndexMeasurementsFrom = 32;
 // Every component against every measurement, as gate_brute_force, but a pair is scored only if
 // the measurement lies in the component's gate box: two comparisons per axis rule out most pairs,
 // where the per-model distances cost far more. The same pairs as gate_brute_force.
-template <int NX, int NZ>
-void gate_scanned(const std::vector<UpdateTerms<NX, NZ>>& terms, std::size_t L,
-                  const MeasurementColumns<NZ>& Z, double threshold, GatedPairs& out) {
+template <int NX, int NZ, class Terms>
+void gate_scanned(const std::vector<Terms>& terms, std::size_t L, const MeasurementColumns<NZ>& Z,
+                  double threshold, GatedPairs& out) {
   out.models = L;
   out.z.clear();
   out.log_q.clear();
@@ -217,7 +217,7 @@ void gate_scanned(const std::vector<UpdateTerms<NX, NZ>>& terms, std::size_t L,
   const bool two_d = Z.rows() > 1;
   double d2[kModelsWithDistances] = {};  // written for every valid model before it is read
   for (std::size_t j = 0; j < J; ++j) {
-    const UpdateTerms<NX, NZ>* t = terms.data() + j * L;
+    const Terms* t = terms.data() + j * L;
     const GateBox box = gate_box(t, L, threshold, two_d);
     // The box test's outcome is hard to predict, so the measurements inside are listed without
     // branches first.
@@ -240,10 +240,9 @@ void gate_scanned(const std::vector<UpdateTerms<NX, NZ>>& terms, std::size_t L,
 
 // Indexed gating over all components, in `threads` chunks whose pair lists are joined in order:
 // the result equals gate_brute_force's for any thread count. Without a finite gate every pair counts.
-template <int NX, int NZ>
-void gate_indexed(const std::vector<UpdateTerms<NX, NZ>>& terms, std::size_t L,
-                  const MeasurementColumns<NZ>& Z, double threshold, std::size_t threads, GatedPairs& out,
-                  GatingWorkspace& ws) {
+template <int NX, int NZ, class Terms>
+void gate_indexed(const std::vector<Terms>& terms, std::size_t L, const MeasurementColumns<NZ>& Z,
+                  double threshold, std::size_t threads, GatedPairs& out, GatingWorkspace& ws) {
   if (!std::isfinite(threshold) || Z.rows() == 0)
     return gate_brute_force<NX, NZ>(terms, L, Z, threshold, out);
   // A few measurements are tested faster one by one than looked up (the paper's scan has 13).
@@ -276,9 +275,9 @@ void gate_indexed(const std::vector<UpdateTerms<NX, NZ>>& terms, std::size_t L,
   });
 }
 
-template <int NX, int NZ>
-GatedPairs gate_indexed(const std::vector<UpdateTerms<NX, NZ>>& terms, std::size_t L,
-                        const MeasurementColumns<NZ>& Z, double threshold, std::size_t threads = 1) {
+template <int NX, int NZ, class Terms>
+GatedPairs gate_indexed(const std::vector<Terms>& terms, std::size_t L, const MeasurementColumns<NZ>& Z,
+                        double threshold, std::size_t threads = 1) {
   GatedPairs out;
   GatingWorkspace ws;
   gate_indexed<NX, NZ>(terms, L, Z, threshold, threads, out, ws);

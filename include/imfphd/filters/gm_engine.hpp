@@ -463,7 +463,7 @@ class GmPhdEngine {
       bool gains_changed = false;
       for (std::size_t u = 0; u < L; ++u) {
         if (!terms_[j * L + u].valid) continue;
-        s.gains[u] = terms_[j * L + u];
+        static_cast<InnovationTerms<NX, NZ>&>(s.gains[u]) = terms_[j * L + u];
         kalman_gain_terms<NX, NZ>(s.gains[u], moments(j, u).second, model_.H, model_.noise[u].R);
         gains_changed = gains_changed || !s.gains[u].valid;
       }
@@ -643,7 +643,7 @@ class GmPhdEngine {
 
   // Scratch kept between scans, so a filter in its steady state does not allocate.
   std::vector<Component> next_;
-  std::vector<UpdateTerms<NX, NZ>> terms_;
+  std::vector<InnovationTerms<NX, NZ>> terms_;  // per component and model; the gains follow per component
   GatedPairs pairs_;
   GatingWorkspace gating_;
   std::vector<double> log_w_, log_denominator_;

@@ -36,20 +36,18 @@ void kalman_predict(StateVector<NX>& m, StateCovariance<NX>& P, const StateCovar
   symmetrize(P);
 }
 
-// Everything the update of one predicted Gaussian under one noise model (mu, R) needs, computed
-// once and shared by every measurement: predicted measurement eta = H m + mu, innovation
-// covariance S (through its Cholesky factor), gain K and the Joseph-form posterior covariance.
+// What gating and the likelihood of one predicted Gaussian under one noise model (mu, R) need,
+// computed once and shared by every measurement: predicted measurement eta = H m + mu and the
+// innovation covariance S (its inverse, diagonal and log-normaliser). A scan keeps one per
+// component and model, read by several passes, so it holds nothing else (80 bytes for 4/2).
 template <int NX, int NZ>
-struct UpdateTerms {
-  // The innovation part first: gating reads only these, and they share the first cache lines.
+struct InnovationTerms {
   MeasurementVector<NZ> eta;
   MeasurementCovariance<NZ> S_inv;
   MeasurementVector<NZ>
       S_diag;             // diagonal of S: the gate ellipse's per-axis half-widths are sqrt(gamma S_ii)
   double log_norm = 0.0;  // -(nz log 2 pi + log det S) / 2
   bool valid = false;     // false if S was not positive definite (the component is not updated)
-  GainMatrix<NX, NZ> K;
-  StateCovariance<NX> P_post;
 
   // Squared Mahalanobis distance of z from eta under S.
   double distance_squared(const MeasurementVector<NZ>& z) const {
@@ -59,13 +57,21 @@ struct UpdateTerms {
   double log_likelihood_at(double d2) const { return log_norm - 0.5 * d2; }
 };
 
+// The innovation terms completed with the gain K and the Joseph-form posterior covariance: all
+// the update of one predicted Gaussian under one noise model needs.
+template <int NX, int NZ>
+struct UpdateTerms : InnovationTerms<NX, NZ> {
+  GainMatrix<NX, NZ> K;
+  StateCovariance<NX> P_post;
+};
+
 // The innovation part of the terms (eta, S^-1, log-normaliser): all that gating and the
 // likelihood need. Cheap, so it is computed for every component; the gain and posterior
 // covariance follow only for components that gate at least one measurement.
 template <int NX, int NZ>
-void kalman_innovation_terms(UpdateTerms<NX, NZ>& t, const StateVector<NX>& m, const StateCovariance<NX>& P,
-                             const MeasurementMatrix<NZ, NX>& H, const MeasurementVector<NZ>& mu,
-                             const MeasurementCovariance<NZ>& R) {
+void kalman_innovation_terms(InnovationTerms<NX, NZ>& t, const StateVector<NX>& m,
+                             const StateCovariance<NX>& P, const MeasurementMatrix<NZ, NX>& H,
+                             const MeasurementVector<NZ>& mu, const MeasurementCovariance<NZ>& R) {
   t.valid = false;
   t.log_norm = 0.0;
   t.eta.noalias() = H * m;
@@ -100,11 +106,11 @@ void kalman_innovation_terms(UpdateTerms<NX, NZ>& t, const StateVector<NX>& m, c
 }
 
 template <int NX, int NZ>
-UpdateTerms<NX, NZ> kalman_innovation_terms(const StateVector<NX>& m, const StateCovariance<NX>& P,
-                                            const MeasurementMatrix<NZ, NX>& H,
-                                            const MeasurementVector<NZ>& mu,
-                                            const MeasurementCovariance<NZ>& R) {
-  UpdateTerms<NX, NZ> t;
+InnovationTerms<NX, NZ> kalman_innovation_terms(const StateVector<NX>& m, const StateCovariance<NX>& P,
+                                                const MeasurementMatrix<NZ, NX>& H,
+                                                const MeasurementVector<NZ>& mu,
+                                                const MeasurementCovariance<NZ>& R) {
+  InnovationTerms<NX, NZ> t;
   kalman_innovation_terms<NX, NZ>(t, m, P, H, mu, R);
   return t;
 }
@@ -132,7 +138,8 @@ template <int NX, int NZ>
 UpdateTerms<NX, NZ> kalman_update_terms(const StateVector<NX>& m, const StateCovariance<NX>& P,
                                         const MeasurementMatrix<NZ, NX>& H, const MeasurementVector<NZ>& mu,
                                         const MeasurementCovariance<NZ>& R) {
-  UpdateTerms<NX, NZ> t = kalman_innovation_terms<NX, NZ>(m, P, H, mu, R);
+  UpdateTerms<NX, NZ> t;
+  kalman_innovation_terms<NX, NZ>(t, m, P, H, mu, R);
   kalman_gain_terms<NX, NZ>(t, P, H, R);
   return t;
 }
