@@ -703,6 +703,23 @@ class MixtureReducer {
   }
   static constexpr std::uint64_t kPassSlotsPerComponent = 256;
 
+  // A slot's covariance is kept as its lower triangle, column by column (10 doubles for 4 x 4,
+  // not 16): the gate's factorisation and the box read nothing else, and pass 1 of the merge
+  // streams every slot's.
+  class PackedCovariance {
+   public:
+    PackedCovariance(const double* data, Eigen::Index n) : data_(data), n_(n) {}
+    Eigen::Index rows() const { return size(); }
+    // Entry (i, j) for i >= j.
+    double operator()(Eigen::Index i, Eigen::Index j) const {
+      return data_[j * size() - j * (j - 1) / 2 + (i - j)];
+    }
+
+   private:
+    Eigen::Index size() const { return NX == Eigen::Dynamic ? n_ : NX; }
+    const double* data_;
+    Eigen::Index n_;
+  };
   // The box of half-widths sqrt(U P_aa) (widened by a relative 1e-6 against round-off) around
   // the head in slot k, on the indexed axes, and the grid cells it meets.
   struct Box {
@@ -782,7 +799,7 @@ class MixtureReducer {
   // their bounds.
   class AxisBox {
    public:
-    AxisBox(Eigen::Map<const StateVector<NX>> m, Eigen::Map<const StateCovariance<NX>> P, double U)
+    AxisBox(Eigen::Map<const StateVector<NX>> m, PackedCovariance P, double U)
         : m_(m), P_(P), scale_(U * (1.0 + 1e-6) * (1.0 + 1e-6)) {
       if constexpr (NX != Eigen::Dynamic)
         for (int a = 0; a < NX; ++a) bound_[static_cast<std::size_t>(a)] = scale_ * P(a, a);
@@ -805,7 +822,7 @@ class MixtureReducer {
         return scale_ * P_(a, a);
     }
     Eigen::Map<const StateVector<NX>> m_;
-    Eigen::Map<const StateCovariance<NX>> P_;
+    PackedCovariance P_;
     double scale_;
     std::array<double, NX == Eigen::Dynamic ? 1 : NX> bound_{};
   };
@@ -913,13 +930,17 @@ class MixtureReducer {
   Eigen::Map<StateVector<NX>> slot_mean(std::size_t k) {
     return {slot_mean_.data() + k * stride(), static_cast<Eigen::Index>(nx_)};
   }
-  Eigen::Map<const StateCovariance<NX>> slot_cov(std::size_t k) const {
-    const auto n = static_cast<Eigen::Index>(nx_);
-    return {slot_cov_.data() + k * stride() * stride(), n, n};
+  std::size_t packed_stride() const {
+    return stride() * (stride() + 1) / 2;
   }
-  Eigen::Map<StateCovariance<NX>> slot_cov(std::size_t k) {
-    const auto n = static_cast<Eigen::Index>(nx_);
-    return {slot_cov_.data() + k * stride() * stride(), n, n};
+  PackedCovariance slot_cov(std::size_t k) const {
+    return {slot_cov_.data() + k * packed_stride(), static_cast<Eigen::Index>(nx_)};
+  }
+  void set_slot_cov(std::size_t k, const StateCovariance<NX>& P) {
+    double* out = slot_cov_.data() + k * packed_stride();
+    const auto n = static_cast<Eigen::Index>(stride());
+    for (Eigen::Index j = 0; j < n; ++j)
+      for (Eigen::Index i = j; i < n; ++i) *out++ = P(i, j);
   }
 
   // The head loop visits ranks in weight order, scattered in memory, and would wait on every
@@ -977,8 +998,9 @@ class MixtureReducer {
   void prefetch_slot(std::size_t k) const {
 #if defined(__GNUC__) || defined(__clang__)
     __builtin_prefetch(slot_mean_.data() + k * stride());
-    const double* P = slot_cov_.data() + k * stride() * stride();
-    for (std::size_t e = 0; e < stride() * stride(); e += 8) __builtin_prefetch(P + e);
+    const double* P = slot_cov_.data() + k * packed_stride();
+    for (std::size_t e = 0; e < packed_stride(); e += 8) __builtin_prefetch(P + e);
+    __builtin_prefetch(P + packed_stride() - 1);
 #else
     (void)k;
 #endif
@@ -1021,7 +1043,7 @@ class MixtureReducer {
     slot_x_.resize(J + kStep);
     slot_y_.resize(J + kStep);
     slot_of_rank_.resize(J);
-    slot_cov_.resize(J * nx_ * nx_);
+    slot_cov_.resize(J * packed_stride());
     parallel_chunks(J, plan, [&](std::size_t, std::size_t first, std::size_t last) {
       for (std::size_t k = first; k < last; ++k) {
         if (k + kPrefetchAhead < last) prefetch(in[items[k + kPrefetchAhead]]);
@@ -1033,7 +1055,7 @@ class MixtureReducer {
         slot_mean(k) = in[i].m;
         slot_x_[k] = in[i].m[axis0];
         slot_y_[k] = axis1 >= 0 ? in[i].m[axis1] : 0.0;
-        slot_cov(k) = in[i].P;
+        set_slot_cov(k, in[i].P);
       }
     });
   }
