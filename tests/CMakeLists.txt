@@ -22,3 +22,31 @@ if(TARGET imfphd_cli AND NOT IMFPHD_SANITIZE)
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/example_consumer.cmake)
   set_tests_properties(ExampleConsumerBuildsAgainstInstalledPackage PROPERTIES TIMEOUT 600)
 endif()
+
+# Every public header, compiled for wider vector units than the default build's: Eigen aligns
+# its fixed-size types to 32 bytes with AVX and 64 with AVX-512, which changes the layouts the
+# headers assert (a user embedding the library with -march=native compiles these). The fixed-size
+# engine and reducer are instantiated whole, so their SSE2 paths are compiled there too.
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64")
+  include(CheckCXXCompilerFlag)
+  file(GLOB_RECURSE IMFPHD_PUBLIC_HEADERS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/include/imfphd/*.hpp)
+  set(IMFPHD_EVERY_HEADER "")
+  foreach(header IN LISTS IMFPHD_PUBLIC_HEADERS)
+    file(RELATIVE_PATH relative ${PROJECT_SOURCE_DIR}/include ${header})
+    string(APPEND IMFPHD_EVERY_HEADER "#include \"${relative}\"\n")
+  endforeach()
+  string(APPEND IMFPHD_EVERY_HEADER "template class imfphd::GmPhdEngine<4, 2>;\n"
+                                    "template class imfphd::MixtureReducer<4>;\n")
+  file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/every_public_header.cpp CONTENT "${IMFPHD_EVERY_HEADER}")
+  foreach(level 3 4)
+    check_cxx_compiler_flag(-march=x86-64-v${level} IMFPHD_COMPILER_HAS_X86_64_V${level})
+    if(IMFPHD_COMPILER_HAS_X86_64_V${level})
+      add_library(imfphd_headers_x86_64_v${level} OBJECT ${CMAKE_CURRENT_BINARY_DIR}/every_public_header.cpp)
+      # GCC 12 warns of an uninitialised variable inside its own avx512fintrin.h (a false positive).
+      target_compile_options(imfphd_headers_x86_64_v${level} PRIVATE -march=x86-64-v${level}
+                             $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
+      target_link_libraries(imfphd_headers_x86_64_v${level} PRIVATE imfphd imfphd_warnings)
+      add_dependencies(imfphd_tests imfphd_headers_x86_64_v${level})
+    endif()
+  endforeach()
+endif()

@@ -16,11 +16,15 @@ struct ModelMoments {
 
 // The fixed-size component is exactly three cache lines (192 bytes, 64-aligned): a scan reads and
 // writes every component several times, and at 208 bytes, 16-aligned, each access touched four.
+// The covariance comes first and the mean after it so that no padding opens whatever alignment
+// Eigen gives them (16 bytes with SSE, 32 with AVX, 64 for the 4 x 4 with AVX-512): with the
+// weight first, an AVX build padded the component to 256 bytes. The weight and the mean share the
+// last line, which the passes that read only them (sorting by weight, the merge's grid) touch.
 template <int NX>
 struct alignas(NX == Eigen::Dynamic ? alignof(StateVector<NX>) : 64) GmComponent {
-  double w = 0.0;
-  StateVector<NX> m;
   StateCovariance<NX> P;
+  StateVector<NX> m;
+  double w = 0.0;
   Label label = kNoLabel;
   // Empty except in IMF-GM-PHD with a non-default transition matrix (ALGORITHMS.md 3, step 5).
   CompactVector<ModelMoments<NX>> models;
