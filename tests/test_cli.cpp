@@ -95,8 +95,12 @@ TEST(Cli, UnknownFilterAndScenarioAreClearErrors) {
   const auto dir = scratch_dir("unknown");
   write_text(dir / "meas.csv", "k,x,y\n");
   auto r = run_cli("track --meas " + (dir / "meas.csv").string() + " --filter kalman", dir);
-  EXPECT_EQ(r.status, 1);
-  EXPECT_NE(r.err.find("unknown filter 'kalman'"), std::string::npos) << r.err;
+  EXPECT_EQ(r.status, 2);  // a bad option value, named as the others are
+  EXPECT_NE(r.err.find("--filter: unknown filter 'kalman'"), std::string::npos) << r.err;
+  r = run_cli("run --filters imf-gmphd,kalman --runs 1 --out " + (dir / "run").string(), dir);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("--filters: unknown filter 'kalman'"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "run"));
   r = run_cli("simulate --scenario nosuch.toml --out " + dir.string(), dir);
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.err.find("nosuch.toml"), std::string::npos) << r.err;

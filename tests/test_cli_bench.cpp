@@ -20,7 +20,8 @@ TEST(CliBench, WritesOneJsonRowPerTileCountAndFilterWithTheDocumentedKeys) {
     for (const char* key : {"tiles", "targets", "measurements_per_scan", "components", "filter", "threads",
                             "ms_per_scan_median", "ms_per_scan_p90"})
       EXPECT_TRUE(row.contains(key)) << key;
-    EXPECT_EQ(row["targets"].get<int>(), 4 * row["tiles"].get<int>()) << "all targets are alive on timed scans";
+    EXPECT_EQ(row["targets"].get<int>(), 4 * row["tiles"].get<int>())
+        << "all targets are alive on timed scans";
     EXPECT_LE(row["ms_per_scan_median"].get<double>(), row["ms_per_scan_p90"].get<double>());
     EXPECT_LE(row["components"].get<double>(), 100.0 * row["tiles"].get<double>()) << "J_max = 100 T";
   }
@@ -31,8 +32,8 @@ TEST(CliBench, RejectsAnUnknownFilterAndBadTiles) {
   const auto dir = testing::scratch_dir("benchbad");
   EXPECT_NE(testing::run_cli("bench --tiles 0", dir).status, 0);
   const auto r = testing::run_cli("bench --tiles 1 --filters nosuch", dir);
-  EXPECT_EQ(r.status, 1);
-  EXPECT_NE(r.err.find("unknown filter 'nosuch'"), std::string::npos) << r.err;
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("--filters: unknown filter 'nosuch'"), std::string::npos) << r.err;
 }
 
 }  // namespace

@@ -214,13 +214,62 @@ TEST(CliRobustness, MalformedNoiseSampleFilesFailFitNoiseAtTheirPosition) {
       {"samples-empty", "", ":1:1:", "no samples"},
       {"samples-header-only", "x,y\n", ":2:1:", "no samples"},
       {"samples-ragged", "x,y\n1,2\n3\n", ":3:2:", "expected 2 fields, found 1"},
-      {"samples-text", "x,y\n1,2\n3,four\n", ":3:3:", "not a number"},
-      {"samples-nan", "1,2\nnan,3\n", ":2:1:", "NaN or infinity"},
+      {"samples-text", "x,y\n1,2\n3,four\n", ":3:3:", "not a number in column 'y'"},
+      {"samples-nan", "1,2\nnan,3\n", ":2:1:", "NaN or infinity not allowed in column 'sample'"},
+      {"samples-named-nan", "x,y\n1,2\n3,nan\n", ":3:3:", "NaN or infinity not allowed in column 'y'"},
       {"samples-enormous", "1,2\n1e999,3\n", ":2:1:", "out of the range"},
   };
   expect_rejections(dir, cases, [&](const fs::path& in, const fs::path&) {
     return "fit-noise " + in.string() + " --components 1";
   });
+  // Too few samples for the fit: the message names the file they came from.
+  write_text(dir / "two.csv", "x,y\n1,2\n3,4\n");
+  const auto r = run_cli("fit-noise " + (dir / "two.csv").string() + " --components 1", dir);
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find((dir / "two.csv").string() + ": "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("2 samples are too few"), std::string::npos) << r.err;
+}
+
+// A measurement file whose header line is missing, and a scenario path that is a folder, are
+// reported as what they are (they once read as a duplicate column '1' and as a scenario
+// without a 'name').
+TEST(CliRobustness, MissingHeaderAndFolderScenarioAreNamedForWhatTheyAre) {
+  const auto dir = scratch_dir("robust-misread");
+  write_text(dir / "headerless.csv", "1,1,2\n2,3,4\n");
+  auto r = run_cli("track --meas " + (dir / "headerless.csv").string() + " --out " + (dir / "e.csv").string(),
+                   dir);
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find((dir / "headerless.csv").string() + ":1:1: missing header line"), std::string::npos)
+      << r.err;
+  EXPECT_FALSE(fs::exists(dir / "e.csv"));
+  fs::create_directories(dir / "folder.toml");
+  for (const std::string& command : std::vector<std::string>{
+           "scenario show ", "simulate --out " + (dir / "sim").string() + " --scenario "}) {
+    r = run_cli(command + (dir / "folder.toml").string(), dir);
+    EXPECT_EQ(r.status, 1) << command;
+    EXPECT_NE(r.err.find((dir / "folder.toml").string() + ": cannot read scenario file: it is a directory"),
+              std::string::npos)
+        << command << r.err;
+  }
+  EXPECT_FALSE(fs::exists(dir / "sim" / "truth.csv"));
+}
+
+// eval scores K scans; when K comes from the default scenario and both files end well before
+// it, a note on stderr says so (the empty scans after their end score 0 and dilute the means).
+TEST(CliRobustness, EvalSaysWhereKComesFromWhenTheFilesEndBeforeIt) {
+  const auto dir = scratch_dir("robust-eval-k");
+  write_text(dir / "truth.csv", "k,id,px,vx,py,vy\n1,1,0,0,0,0\n2,1,0,0,0,0\n");
+  write_text(dir / "est.csv", "k,px,py\n1,0,0\n3,5,5\n");
+  const std::string files = "eval --truth " + (dir / "truth.csv").string() + " --est " +
+                            (dir / "est.csv").string() + " --out " + (dir / "m.csv").string();
+  auto r = run_cli(files, dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.err.find("note: scoring K = 100 scans"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("last scan with a target or an estimate is 3"), std::string::npos) << r.err;
+  r = run_cli(files + " --scans 3", dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(r.err, "");
+  EXPECT_NE(r.out.find("scans 3"), std::string::npos) << r.out;
 }
 
 // One edit of the shipped paper.toml per invalid value class; each must fail `simulate` with

@@ -222,8 +222,8 @@ TEST(CliRun, UnknownFilterIsAnError) {
   const fs::path dir = fresh_dir("unknown");
   EXPECT_EQ(run_cli("run --runs 1 --filters gmphd-nominal,nope --out '" + (dir / "out").string() + "'",
                     dir / "stderr.txt"),
-            1);
-  EXPECT_NE(read_text(dir / "stderr.txt").find("unknown filter 'nope'"), std::string::npos);
+            2);  // a bad option value
+  EXPECT_NE(read_text(dir / "stderr.txt").find("--filters: unknown filter 'nope'"), std::string::npos);
   EXPECT_FALSE(fs::exists(dir / "out" / "summary.json"));
   fs::remove_all(dir);
 }

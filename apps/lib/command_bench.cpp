@@ -110,9 +110,8 @@ void add_bench_command(CLI::App& app) {
     options.threads = opts->threads;
     options.seed = opts->seed;
     options.min_seconds = opts->min_time;
-    options.filters.clear();
     const std::vector<std::string> filters = split_list("--filters", opts->filters);
-    for (const auto& name : filters) options.filters.push_back(parse_filter_kind(name));
+    options.filters = parse_filter_list("--filters", opts->filters);
     const std::filesystem::path out(opts->out);
     const std::filesystem::path dir = out.parent_path().empty() ? "." : out.parent_path();
     if (!opts->out.empty()) {

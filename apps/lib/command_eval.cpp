@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
@@ -49,11 +50,12 @@ void add_eval_command(CLI::App& app) {
       ->check(non_empty_path());
   auto* scans = cmd->add_option("--scans", opts->scans, "Number of scans K (default: the scenario's)")
                     ->check(integer_in(1, kMaxScans));
-  cmd->add_option("--scenario", opts->scenario, "Scenario giving K when --scans is not set")
-      ->capture_default_str()
-      ->check(non_empty_path())
-      ->excludes(scans);
-  cmd->callback([opts] {
+  auto* scenario_option =
+      cmd->add_option("--scenario", opts->scenario, "Scenario giving K when --scans is not set")
+          ->capture_default_str()
+          ->check(non_empty_path())
+          ->excludes(scans);
+  cmd->callback([opts, scenario_option] {
     std::filesystem::path out = opts->out;
     if (out.empty()) out = std::filesystem::path(opts->est).replace_extension(".metrics.csv");
     check_output_file(out);
@@ -68,6 +70,18 @@ void add_eval_command(CLI::App& app) {
     MetricParameters params;
     params.c = opts->c;
     params.p = opts->p;
+    // K from the default scenario while both files end well before it: the empty scans after
+    // their end score 0 and dilute the means, so say where K came from.
+    if (opts->scans == 0 && !scenario_option->count()) {
+      int last = 0;
+      for (int k = 1; k <= truth.scan_count(); ++k)
+        if (!truth.at(k).empty()) last = std::max(last, k);
+      for (int k = 1; k <= estimates.scan_count(); ++k)
+        if (!estimates.at(k).empty()) last = std::max(last, k);
+      if (last < K)
+        std::cerr << "note: scoring K = " << K << " scans, the default scenario's (--scans or --scenario "
+                  << "sets K); the files' last scan with a target or an estimate is " << last << "\n";
+    }
     const RunMetrics metrics = evaluate_run(truth, estimates, params);
     write_file_atomically(out, [&](std::ostream& os) { write_scan_metrics_csv(os, metrics); });
     std::cout << std::setprecision(6) << "scans " << K << "  c " << opts->c << "  p " << opts->p << '\n'

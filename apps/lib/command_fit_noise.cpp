@@ -4,6 +4,7 @@
 #include <memory>
 
 #include "commands.hpp"
+#include "imfphd/core/error.hpp"
 #include "imfphd/io/samples_csv.hpp"
 #include "imfphd/io/scenario_toml.hpp"
 #include "imfphd/noise/mixture_fit.hpp"
@@ -45,7 +46,13 @@ void add_fit_noise_command(CLI::App& app) {
     fit_options.max_components = opts->max_components;
     fit_options.zero_mean = opts->zero_mean;
     fit_options.seed = opts->seed;
-    const MixtureFit fit = fit_mixture(samples, fit_options);
+    const MixtureFit fit = [&] {
+      try {
+        return fit_mixture(samples, fit_options);
+      } catch (const InvalidArgument& e) {  // about the samples, so it names their file
+        throw InvalidArgument(opts->samples + ": " + e.what());
+      }
+    }();
     std::cout << std::setprecision(10) << "# fitted to " << samples.rows() << " samples of dimension "
               << samples.cols() << " from " << opts->samples << "\n"
               << "# components " << fit.mixture.size() << ", log-likelihood " << fit.log_likelihood

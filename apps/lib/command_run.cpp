@@ -134,9 +134,7 @@ void add_run_command(CLI::App& app) {
       for (const std::uint64_t rho :
            parse_integer_list("--smc-particles", opts->smc_particles, 1, kMaxSmcParticles))
         options.smc_particles.push_back(rho);
-    if (filters->count() > 0)
-      for (const std::string& name : split_list("--filters", opts->filters))
-        options.filters.push_back(parse_filter_kind(name));
+    if (filters->count() > 0) options.filters = parse_filter_list("--filters", opts->filters);
     if (!options.smc_particles.empty() && !options.filters.empty() &&
         std::find(options.filters.begin(), options.filters.end(), FilterKind::kSmcPhd) ==
             options.filters.end())

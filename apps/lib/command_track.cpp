@@ -41,7 +41,7 @@ void add_track_command(CLI::App& app) {
   cmd->add_option("--out", opts->out, "Estimates file (est.csv); standard output when omitted")
       ->check(non_empty_path());
   cmd->callback([opts] {
-    const FilterKind kind = parse_filter_kind(opts->filter);
+    const FilterKind kind = parse_filter_option("--filter", opts->filter);
     if (!opts->out.empty()) {
       check_output_file(opts->out);
       reject_same_file("--out", opts->out, "--meas", opts->meas);

@@ -8,6 +8,8 @@
 #include <sstream>
 #include <system_error>
 
+#include "imfphd/core/error.hpp"
+
 namespace imfphd::cli {
 namespace {
 
@@ -84,6 +86,20 @@ std::vector<std::string> split_list(const std::string& option, const std::string
     start = comma + 1;
   }
   return items;
+}
+
+FilterKind parse_filter_option(const std::string& option, const std::string& name) {
+  try {
+    return parse_filter_kind(name);
+  } catch (const InvalidArgument& e) {
+    throw CLI::ValidationError(option, e.what());
+  }
+}
+
+std::vector<FilterKind> parse_filter_list(const std::string& option, const std::string& text) {
+  std::vector<FilterKind> kinds;
+  for (const std::string& item : split_list(option, text)) kinds.push_back(parse_filter_option(option, item));
+  return kinds;
 }
 
 std::vector<std::uint64_t> parse_integer_list(const std::string& option, const std::string& text,

@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "imfphd/filters/filter_kind.hpp"
+
 namespace imfphd::cli {
 
 // Upper bounds of the counts, stated in each option's help.
@@ -36,6 +38,12 @@ std::vector<std::string> split_list(const std::string& option, const std::string
 // split_list, then every item an integer in lo..hi (integer_in's message, naming `option`).
 std::vector<std::uint64_t> parse_integer_list(const std::string& option, const std::string& text,
                                               std::uint64_t lo, std::uint64_t hi);
+
+// The filter `name` names, or a CLI::ValidationError naming `option` and the known names.
+FilterKind parse_filter_option(const std::string& option, const std::string& name);
+
+// split_list, then every item a filter name (parse_filter_option).
+std::vector<FilterKind> parse_filter_list(const std::string& option, const std::string& text);
 
 // "lo..hi" for option help.
 std::string range_text(std::uint64_t lo, std::uint64_t hi);

@@ -162,6 +162,15 @@ std::int64_t CsvReader::to_integer(const CsvRow& row, std::size_t field, std::st
 
 CsvHeader::CsvHeader(CsvReader& reader) : reader_(reader) {
   if (!reader.next(row_)) reader.fail(1, 1, "empty file: missing header line");
+  // A first line of numbers only is data where the column names belong.
+  const bool all_numbers = std::all_of(row_.fields.begin(), row_.fields.end(), [](const std::string& f) {
+    const std::string_view text = without_plus(f);
+    double value = 0.0;
+    const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+    return !text.empty() && ec != std::errc::invalid_argument && end == text.data() + text.size();
+  });
+  if (all_numbers)
+    reader.fail(row_, 0, "missing header line: the first line holds numbers, not column names");
   for (std::size_t i = 0; i < row_.size(); ++i) {
     for (std::size_t j = 0; j < i; ++j) {
       if (row_.fields[i] == row_.fields[j]) {
@@ -225,7 +234,8 @@ int ScanIndexChecker::check(const CsvReader& reader, const CsvRow& row, std::siz
 
 std::ifstream open_csv_file(const std::filesystem::path& path) {
   std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) throw std::runtime_error("cannot read " + path.string() + ": it is a directory");
+  if (std::filesystem::is_directory(path, ec))
+    throw std::runtime_error("cannot read " + path.string() + ": it is a directory");
   std::ifstream in(path, std::ios::binary);
   if (!in) {
     const int error = errno;

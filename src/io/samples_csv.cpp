@@ -1,6 +1,7 @@
 #include "imfphd/io/samples_csv.hpp"
 
 #include <charconv>
+#include <string>
 #include <vector>
 
 #include "imfphd/io/csv.hpp"
@@ -22,18 +23,20 @@ Matrix read_samples_csv(std::istream& in, const std::string& source) {
   std::size_t d = 0;
   std::size_t rows = 0;
   bool first = true;
+  std::vector<std::string> names;  // the header's column names, or "sample" for each
   while (reader.next(row)) {
     if (first) {
       first = false;
       d = row.size();
       bool header = false;
       for (const auto& f : row.fields) header = header || !looks_numeric(f);
+      names = header ? row.fields : std::vector<std::string>(d, "sample");
       if (header) continue;
     }
     if (row.size() != d)
-      reader.fail(row, std::min(row.size(), d), "expected " + std::to_string(d) + " fields, found " +
-                                                    std::to_string(row.size()));
-    for (std::size_t i = 0; i < d; ++i) values.push_back(reader.to_double(row, i, "sample"));
+      reader.fail(row, std::min(row.size(), d),
+                  "expected " + std::to_string(d) + " fields, found " + std::to_string(row.size()));
+    for (std::size_t i = 0; i < d; ++i) values.push_back(reader.to_double(row, i, names[i]));
     ++rows;
   }
   if (rows == 0) reader.fail(row.line + 1, 1, "no samples");

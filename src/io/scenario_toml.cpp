@@ -13,6 +13,7 @@
 #include <limits>
 #include <optional>
 #include <sstream>
+#include <system_error>
 #include <utility>
 #include <vector>
 
@@ -742,6 +743,10 @@ Scenario parse_scenario_toml(std::string_view text, const std::string& source_na
 }
 
 Scenario read_scenario_toml(const std::filesystem::path& path, const ScenarioShape& shape) {
+  // A folder opens as an empty stream on Linux, which would read as a scenario without keys.
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    throw ParseError(SourceLocation{path.string(), 0, 0}, "cannot read scenario file: it is a directory");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw ParseError(SourceLocation{path.string(), 0, 0}, "cannot open scenario file");
   std::ostringstream text;
