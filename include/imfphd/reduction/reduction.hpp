@@ -187,8 +187,11 @@ class MixtureReducer {
   // wins once the mixture is far larger than the cache. Measured with the tiled paper world's
   // scan-30 mixture (minimum of 11-15 merges, head loop against three passes): 230,000
   // components 119-124 against 126-129 ms, 371,000 228-245 against 177-187 ms, 585,000 373-458
-  // against 297-360 ms.
-  static constexpr std::size_t kDefaultSerialPassesFrom = 262144;
+  // against 297-360 ms. Measured again with 192-byte components and packed slot covariances
+  // (`imfphd bench --scans 10`, three interleaved pairs, ms per scan, head loop against three
+  // passes): 500 tiles (about 128,000 components into the merge) 73.8-77.8 against 76.1-78.3,
+  // 1,000 tiles (about 256,000) 191-206 against 158-168.
+  static constexpr std::size_t kDefaultSerialPassesFrom = 131072;
 
   explicit MixtureReducer(std::size_t parallel_merge_from = kDefaultParallelMergeFrom,
                           std::size_t serial_passes_from = kDefaultSerialPassesFrom)
