@@ -143,6 +143,25 @@ TEST(GmPhd, ExtractionGivesRoundedCopies) {
   EXPECT_EQ(filter->extract().size(), 3u);
 }
 
+// A threshold below 0.5 reports each component above it at least once (docs/ALGORITHMS.md): as
+// round(w) copies, the components between the threshold and 0.5 would give none.
+TEST(GmPhd, ExtractionBelowOneHalfGivesOneCopy) {
+  TrackingModel model = single_target_model(0.9, 5.0);
+  model.extraction.weight_threshold = 0.4;
+  auto filter = make_gm_filter(FilterKind::kImfGmPhd, model);
+  IntensityComponent a, b;
+  a.w = 0.45;
+  b.w = 0.35;
+  for (auto* x : {&a, &b}) {
+    x->m = Vector::Zero(4);
+    x->P = Matrix::Identity(4, 4);
+  }
+  filter->set_intensity({a, b});
+  const auto estimates = filter->extract();
+  ASSERT_EQ(estimates.size(), 1u);
+  EXPECT_EQ(estimates[0].w, 0.45);
+}
+
 // Two reported components with one inherited label (a track's detection term and its missed-detection
 // term both kept, say): after reduce() the heavier keeps the label, the lighter takes a fresh one,
 // and the fresh one stays with it in the next scan. Copies of one component share its label.

@@ -235,7 +235,8 @@ class GmPhdEngine {
     distinguish_reported_labels();
   }
 
-  // Every component with w above the threshold gives round(w) copies of its mean (Vo & Ma),
+  // Every component with w above the threshold gives round(w) copies of its mean (Vo & Ma), and
+  // at least one (a threshold below 0.5 would otherwise report nothing more; docs/ALGORITHMS.md),
   // heaviest first (ties in mixture order), whatever order the mixture is kept in.
   std::vector<TargetEstimate> extract() const {
     std::vector<std::pair<double, std::size_t>> fresh;
