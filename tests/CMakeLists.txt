@@ -42,9 +42,10 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64")
     check_cxx_compiler_flag(-march=x86-64-v${level} IMFPHD_COMPILER_HAS_X86_64_V${level})
     if(IMFPHD_COMPILER_HAS_X86_64_V${level})
       add_library(imfphd_headers_x86_64_v${level} OBJECT ${CMAKE_CURRENT_BINARY_DIR}/every_public_header.cpp)
-      # GCC 12 warns of an uninitialised variable inside its own avx512fintrin.h (a false positive).
+      # GCC 12 warns of an uninitialised variable inside its own avx512fintrin.h (a false
+      # positive: "may be used" at -O3, "is used" in the sanitizer build).
       target_compile_options(imfphd_headers_x86_64_v${level} PRIVATE -march=x86-64-v${level}
-                             $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
+                             $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized -Wno-uninitialized>)
       target_link_libraries(imfphd_headers_x86_64_v${level} PRIVATE imfphd imfphd_warnings)
       add_dependencies(imfphd_tests imfphd_headers_x86_64_v${level})
     endif()
