@@ -193,6 +193,21 @@ TEST(Ospa, OrdersWhosePowerOfTheCutOffOverflowsStayFinite) {
   }
 }
 
+// Regression: the distance was the root of a sum of squares, which overflowed for points 1e160
+// apart (so a pair well inside c = 1e200 counted as cut off) and underflowed for points 1e-160 apart.
+TEST(Ospa, DistancesOfPointsFarApartOrVeryCloseNeitherOverflowNorUnderflow) {
+  Matrix origin(2, 1), far(2, 1), near(2, 1);
+  origin << 0, 0;
+  far << 1e160, 0;
+  near << 3e-160, 4e-160;
+  EXPECT_NEAR(pairwise_distances(origin, far)(0, 0) / 1e160, 1.0, 1e-15);
+  EXPECT_NEAR(pairwise_distances(origin, near)(0, 0) / 5e-160, 1.0, 1e-15);
+  const OspaResult r = ospa(origin, far, 1e200, 1.0);
+  EXPECT_NEAR(r.distance / 1e160, 1.0, 1e-12);
+  EXPECT_NEAR(r.localisation / 1e160, 1.0, 1e-12);
+  EXPECT_EQ(r.cardinality, 0.0);
+}
+
 TEST(Ospa, RejectsInvalidArguments) {
   const Matrix X = Matrix::Zero(2, 2);
   EXPECT_THROW(ospa(X, X, 0.0, 1.0), InvalidArgument);

@@ -36,6 +36,46 @@ TEST(Simulate, ClutterOnABoxWiderThanTheLargestDoubleIsFiniteAndInsideIt) {
   EXPECT_GT(points, 100);
 }
 
+// Regression: two boxes of volume 1e400 summed to inf, so every clutter point was drawn as if at
+// the end of the cumulative volumes: all of them in the last box, here a unit square, where
+// nearly none belong.
+TEST(Simulate, ClutterBoxIsChosenByVolumeWhenTheTotalVolumeOverflows) {
+  Scenario s = paper_scenario();
+  s.scans = 5;
+  s.targets.clear();
+  s.model.clutter.rate = 50.0;
+  const Box huge{Vector{{0.0, 0.0}}, Vector{{1e200, 1e200}}};
+  const Box unit{Vector{{-2.0, -2.0}}, Vector{{-1.0, -1.0}}};
+  s.model.clutter.region.boxes = {huge, unit};
+  const auto run = simulate_run(s, 4, 0);
+  Eigen::Index points = 0, in_unit = 0;
+  for (const MeasurementSet& Z : run.measurements.scans)
+    for (Eigen::Index j = 0; j < Z.cols(); ++j) {
+      ++points;
+      in_unit += unit.contains(Z.col(j)) ? 1 : 0;
+      EXPECT_TRUE(huge.contains(Z.col(j)) || unit.contains(Z.col(j))) << Z.col(j).transpose();
+    }
+  EXPECT_GT(points, 100);
+  EXPECT_EQ(in_unit, 0);
+}
+
+// The clutter density of a region whose volume overflows (or underflows) a double is rate over
+// the volume all the same: 1e100 / 2e400, where rate / inf gave 0; and 1e-300 / 1e-400, where
+// rate / 0 gave the largest double.
+TEST(ClutterModel, IntensityIsRightWhenTheVolumeOverflowsOrUnderflows) {
+  ClutterModel big;
+  big.rate = 1e100;
+  big.region.boxes = {Box{Vector{{0.0, 0.0}}, Vector{{1e200, 1e200}}},
+                      Box{Vector{{-1e200, 0.0}}, Vector{{0.0, 1e200}}}};
+  EXPECT_NEAR(big.intensity() / 5e-301, 1.0, 1e-12);
+  ClutterModel small;
+  small.rate = 1e-300;
+  small.region.boxes = {Box{Vector{{0.0, 0.0}}, Vector{{1e-200, 1e-200}}}};
+  EXPECT_NEAR(small.intensity() / 1e100, 1.0, 1e-12);
+  ClutterModel paper = paper_scenario().model.clutter;
+  EXPECT_EQ(paper.intensity(), 10.0 / 40000.0);  // the plain quotient where the volume is a double
+}
+
 TEST(PaperScenario, TruthMatchesTheTableOfAlgorithmsSection8) {
   const Scenario s = paper_scenario();
   const Truth truth = generate_truth(s);

@@ -20,7 +20,12 @@ Matrix pairwise_distances(const Matrix& X, const Matrix& Y) {
   }
   Matrix D(n, m);
   for (Eigen::Index j = 0; j < m; ++j) {
-    for (Eigen::Index i = 0; i < n; ++i) D(i, j) = (X.col(i) - Y.col(j)).norm();
+    for (Eigen::Index i = 0; i < n; ++i) {
+      // The plain root of the sum of squares where it neither overflows nor underflows; past
+      // that (points 1e160 apart, or 1e-160), Eigen's rescaled norm.
+      const double squared = (X.col(i) - Y.col(j)).squaredNorm();
+      D(i, j) = squared > 1e-290 && squared < 1e290 ? std::sqrt(squared) : (X.col(i) - Y.col(j)).stableNorm();
+    }
   }
   return D;
 }

@@ -45,6 +45,34 @@ double Region::volume() const {
   return v;
 }
 
+double Box::log_volume() const {
+  double log_v = 0.0;
+  for (Eigen::Index i = 0; i < lower.size(); ++i) {
+    const double width = upper[i] - lower[i];
+    // A width above the largest double (bounds near +-DBL_MAX) is twice a finite half-width.
+    log_v +=
+        std::isfinite(width) ? std::log(width) : std::log(0.5 * upper[i] - 0.5 * lower[i]) + std::log(2.0);
+  }
+  return log_v;
+}
+
+std::vector<double> Region::relative_volumes() const {
+  std::vector<double> out;
+  double largest = -std::numeric_limits<double>::infinity();
+  for (const auto& b : boxes) largest = std::max(largest, b.log_volume());
+  for (const auto& b : boxes) out.push_back(std::exp(b.log_volume() - largest));
+  return out;
+}
+
+double Region::log_volume() const {
+  if (boxes.empty()) return -std::numeric_limits<double>::infinity();
+  double largest = -std::numeric_limits<double>::infinity();
+  for (const auto& b : boxes) largest = std::max(largest, b.log_volume());
+  double relative = 0.0;
+  for (double r : relative_volumes()) relative += r;
+  return largest + std::log(relative);
+}
+
 Box Region::bounds() const {
   if (boxes.empty()) throw InvalidArgument("region has no boxes");
   Box out = boxes.front();
@@ -108,8 +136,14 @@ void MeasurementModel::validate(Eigen::Index state_dim) const {
 }
 
 double ClutterModel::intensity() const {
+  constexpr double kLargest = std::numeric_limits<double>::max();
   if (rate == 0.0) return 0.0;
-  return std::min(rate / region.volume(), std::numeric_limits<double>::max());
+  const double volume = region.volume();
+  if (volume > 0.0 && volume < std::numeric_limits<double>::infinity())
+    return std::min(rate / volume, kLargest);
+  // From the log volume: a region whose volume overflows a double still has a (tiny) density,
+  // one whose volume underflows a (huge) one, capped at the largest double.
+  return std::min(std::exp(std::log(rate) - region.log_volume()), kLargest);
 }
 
 void ClutterModel::validate(Eigen::Index measurement_dim) const {

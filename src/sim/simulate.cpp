@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 
 namespace imfphd {
@@ -27,9 +28,21 @@ MeasurementHistory generate_measurements(const Scenario& scenario, const Truth& 
   const MixtureSampler noise(sensor.noise);
   const Eigen::Index nz = sensor.dim();
 
+  // A clutter point's box is drawn with probability proportional to its volume: relative
+  // volumes where the volumes themselves overflow or underflow a double.
   std::vector<double> box_cumulative;
   double volume = 0.0;
-  for (const auto& box : clutter.region.boxes) box_cumulative.push_back(volume += box.volume());
+  bool representable = true;  // every volume, and their sum, a positive finite double
+  for (const auto& box : clutter.region.boxes) {
+    const double v = box.volume();
+    representable = representable && v > 0.0 && v < std::numeric_limits<double>::infinity();
+    box_cumulative.push_back(volume += v);
+  }
+  if (!representable || !(volume < std::numeric_limits<double>::infinity())) {
+    box_cumulative.clear();
+    volume = 0.0;
+    for (double v : clutter.region.relative_volumes()) box_cumulative.push_back(volume += v);
+  }
 
   MeasurementHistory history;
   history.scans.reserve(truth.scans.size());

@@ -11,6 +11,9 @@ struct Box {
   Vector upper;
 
   double volume() const { return (upper - lower).prod(); }
+  // log volume, finite for any finite box that volume() overflows (width above the largest
+  // double, product above it) or underflows to 0.
+  double log_volume() const;
   bool contains(const Vector& z) const {
     return (z.array() >= lower.array()).all() && (z.array() <= upper.array()).all();
   }
@@ -21,6 +24,11 @@ struct Region {
   std::vector<Box> boxes;
 
   double volume() const;
+  // log of the total volume, and each box's volume relative to the largest (in (0, 1]): both
+  // finite where volume() overflows or underflows, so clutter density and the choice of a box
+  // for a clutter point stay right for boxes of any size.
+  double log_volume() const;
+  std::vector<double> relative_volumes() const;
   Eigen::Index dim() const { return boxes.empty() ? 0 : boxes.front().lower.size(); }
   // Smallest box holding every box of the region.
   Box bounds() const;
