@@ -336,6 +336,43 @@ TEST(MixtureFit, SamplesWhoseCovarianceOverflowsAreAClearError) {
   EXPECT_TRUE(std::isfinite(fit.log_likelihood));
 }
 
+// Regression: samples near 1e-200 were fitted at a power-of-two scale and scaled back to a variance
+// of 0 (near 1e-160, to a subnormal one), printed as a valid fit.
+TEST(MixtureFit, SamplesWhoseVarianceUnderflowsAreAClearError) {
+  Matrix samples(4, 1);
+  for (const double scale : {1e-200, 1e-160}) {
+    samples << 1.0 * scale, 2.0 * scale, 3.0 * scale, 5.0 * scale;
+    try {
+      fit_mixture(samples, with_components(1));
+      FAIL() << "expected InvalidArgument at scale " << scale;
+    } catch (const InvalidArgument& e) {
+      EXPECT_NE(std::string(e.what()).find("too small"), std::string::npos) << e.what();
+    }
+  }
+  samples << 1e-150, 2e-150, 3e-150, 5e-150;  // a variance near 1e-300 is still a double
+  const MixtureFit fit = fit_mixture(samples, with_components(1));
+  ASSERT_NO_THROW(fit.mixture.validate());
+  EXPECT_NEAR(fit.mixture.components[0].covariance(0, 0) / 2.1875e-300, 1.0, 1e-6);
+}
+
+// Regression: on one-dimensional noise shaped like the paper's (a narrow core and a wide part
+// about one centre), every k-means++ restart could split the samples left and right of the centre
+// and EM stayed there, so BIC chose three components. The co-centred start separates them by spread.
+TEST(MixtureFit, ScaleMixtureAboutOneCentreIsFoundForEverySeedOfTheSamples) {
+  const GaussianMixture noise{{{0.7, Vector::Zero(1), 0.01 * Matrix::Identity(1, 1)},
+                               {0.3, Vector::Zero(1), 100.0 * Matrix::Identity(1, 1)}}};
+  for (std::uint64_t seed = 1; seed <= 40; ++seed) {
+    const Matrix samples = draw(noise, 300, seed);
+    const MixtureFit fit = fit_mixture(samples, MixtureFitOptions{});
+    ASSERT_EQ(fit.mixture.size(), 2u) << "samples seed " << seed;
+    const auto& narrow = fit.mixture.components[0];
+    const auto& wide = fit.mixture.components[1];
+    EXPECT_NEAR(narrow.weight, 0.7, 0.1) << "samples seed " << seed;
+    EXPECT_NEAR(narrow.covariance(0, 0), 0.01, 0.005) << "samples seed " << seed;
+    EXPECT_NEAR(wide.covariance(0, 0), 100.0, 50.0) << "samples seed " << seed;
+  }
+}
+
 TEST(MixtureFit, ErrorMessagesNameTheProblem) {
   Matrix samples = draw(paper_noise(), 100, 1);
   samples(17, 1) = std::numeric_limits<double>::quiet_NaN();

@@ -246,6 +246,27 @@ Run start_run(const FitData& data, std::size_t L, Rng& rng) {
   return run;
 }
 
+// The co-centred start: every component at the samples' mean (0 under zero_mean) with equal
+// weights and the overall spread scaled by factors from 1/10 to 10. Measurement noise is often
+// a scale mixture (a narrow core and wide glint or outliers about one centre), where k-means++
+// splits the samples by position and EM can stay in that split from every restart; from here it
+// separates the components by spread.
+Run start_co_centred(const FitData& data, std::size_t L) {
+  Run run;
+  resize(run.params, L);
+  const Vector centre =
+      data.zero_mean ? Vector(Vector::Zero(data.d)) : Vector(data.X.colwise().mean().transpose());
+  for (std::size_t l = 0; l < L; ++l) {
+    const double exponent = L == 1 ? 0.0 : -1.0 + 2.0 * static_cast<double>(l) / static_cast<double>(L - 1);
+    run.params.delta[l] = 1.0 / static_cast<double>(L);
+    run.params.mu[l] = centre;
+    set_covariance(run.params, l, Matrix(data.spread * std::pow(10.0, exponent)), data.floor);
+  }
+  run.reseeds_left = L;
+  run.log_likelihood = e_step(data, run.params, run.resp, run.log_p);
+  return run;
+}
+
 // EM steps until converged or `limit` M-steps in all.
 void advance(const FitData& data, Run& run, std::size_t limit, double tolerance) {
   while (!run.converged && run.iterations < limit) {
@@ -314,6 +335,14 @@ void scale_back(MixtureFit& fit, int exponent, Eigen::Index N, Eigen::Index d) {
           "fit_mixture: the samples' spread is too large: a fitted covariance exceeds the "
           "largest double (samples of magnitude 2^" +
           std::to_string(exponent) + ")");
+    // A variance below the smallest normal double (samples near 1e-160 and smaller) has lost its
+    // digits, or is 0: not a covariance a filter can use.
+    if (!(c.covariance.diagonal().minCoeff() >= std::numeric_limits<double>::min()) ||
+        !is_symmetric_positive_definite(c.covariance))
+      throw InvalidArgument(
+          "fit_mixture: the samples' spread is too small: a fitted variance falls below the "
+          "smallest normal double (samples of magnitude 2^" +
+          std::to_string(exponent) + ")");
   }
   const double shift = static_cast<double>(N * d * exponent) * std::log(2.0);
   fit.log_likelihood -= shift;
@@ -369,12 +398,18 @@ MixtureFit fit_mixture(const Matrix& samples, const MixtureFitOptions& options) 
     // is run on to convergence; overfitted L converge slowly, so full runs would cost restarts x more.
     const std::size_t screening =
         restarts == 1 ? options.max_iterations : std::min(options.max_iterations, kScreeningIterations);
+    // The k-means++ restarts, then (for L > 1) the co-centred start; ties keep the earlier.
     Run winner;
     for (std::size_t r = 0; r < restarts; ++r) {
       Rng rng(derive_seed(derive_seed(options.seed, L), r));
       Run run = start_run(data, L, rng);
       advance(data, run, screening, options.tolerance);
       if (r == 0 || run.log_likelihood > winner.log_likelihood) winner = std::move(run);
+    }
+    if (L > 1) {
+      Run run = start_co_centred(data, L);
+      advance(data, run, screening, options.tolerance);
+      if (run.log_likelihood > winner.log_likelihood) winner = std::move(run);
     }
     advance(data, winner, options.max_iterations, options.tolerance);
     const auto p =

@@ -1,7 +1,8 @@
 #pragma once
 // Fitting the measurement-noise Gaussian mixture p(r) = sum delta_l N(mu_l, R_l) to noise samples
-// by EM (ALGORITHMS.md section 6): k-means++ initialisation, restarts, a covariance floor, optional
-// zero means, and the number of components L chosen by BIC when it is not given.
+// by EM (ALGORITHMS.md section 6): k-means++ restarts and one co-centred start (components about one
+// centre, different spreads), a covariance floor, optional zero means, and the number of components L
+// chosen by BIC when it is not given.
 #include <cstddef>
 #include <cstdint>
 #include <optional>
@@ -18,7 +19,7 @@ struct MixtureFitOptions {
   std::size_t max_components = 4;         // L_max for BIC
   bool zero_mean = false;                 // fix every mu_l = 0 (M-step: R_l = sum r x x' / sum r)
   std::uint64_t seed = 1;                 // k-means++ draws; restart i of L uses derive_seed(seed, ...)
-  std::size_t restarts = 5;               // EM runs per L, from different seeds; the best log-likelihood wins
+  std::size_t restarts = 5;               // k-means++ EM runs per L (and one co-centred run for L > 1)
   std::size_t max_iterations = 500;       // M-steps per run
   // Converged when |logL_t - logL_{t-1}| <= tolerance * max(1, |logL_t|).
   double tolerance = 1e-8;
@@ -39,12 +40,13 @@ struct MixtureFit {
 };
 
 // Fits a Gaussian mixture to `samples` (N x d, one row per sample). Deterministic for a given seed.
-// When BIC chooses, L runs from 1 to max_components or to N / (d + 1), whichever is smaller. Any
-// finite samples can be fitted: extreme magnitudes are fitted at an exact power-of-two scale.
-// Throws InvalidArgument on d = 0, non-finite samples, N < L (d + 1) for a fixed L or for L = 1,
-// a fitted covariance beyond the largest double, or bad options. Components that lose their support (sum of
-// responsibilities < d + 1) are re-seeded at the worst-explained sample, and dropped if they collapse again,
-// so the result may have fewer components than asked for; it always passes GaussianMixture::validate().
+// When BIC chooses, L runs from 1 to max_components or to N / (d + 1), whichever is smaller. Finite
+// samples of any magnitude a double's variance can hold are fitted, at an exact power-of-two scale.
+// Throws InvalidArgument on d = 0, non-finite samples, N < L (d + 1) for a fixed L or for L = 1, a
+// fitted covariance beyond the largest double or a variance below the smallest normal one, or bad
+// options. Components that lose their support (sum of responsibilities < d + 1) are re-seeded at the
+// worst-explained sample, and dropped if they collapse again, so the result may have fewer
+// components than asked for; it always passes GaussianMixture::validate().
 MixtureFit fit_mixture(const Matrix& samples, const MixtureFitOptions& options);
 
 // BIC's free-parameter count p for L components of dimension d.
