@@ -186,6 +186,31 @@ TEST(Gospa, RejectsInvalidArguments) {
 
 // The parts are p-th powers, so they exist only while c^p does: 20^236 is about 1e307, 20^237
 // beyond double. Up to there the distance matches the definition, computed in units of c.
+// Regression: the costs (d / c)^p underflowed, so at p = 1000 a pair 0.5 apart gave a distance of 0;
+// and among pairings whose costs all underflow the assignment picked by ties, not by distance.
+TEST(Gospa, OrdersWhoseCostsUnderflowKeepTheirDistanceAndPairing) {
+  Matrix origin(2, 1), half(2, 1);
+  origin << 0, 0;
+  half << 0.5, 0;
+  const GospaResult r = gospa(origin, half, 1.5, 1000.0);
+  EXPECT_NEAR(r.distance / 0.5, 1.0, 1e-12);
+  EXPECT_NEAR(r.localisation / std::pow(0.5, 1000.0), 1.0, 1e-9);  // 9.3e-302, still a double
+  EXPECT_EQ(r.assigned_count, 1);
+  EXPECT_EQ(r.missed, 0.0);
+  Matrix X(2, 2), Y(2, 3);
+  X << 0, 0.01, 0, 0;
+  Y << 0.012, 0.001, 40, 0, 0, 0;  // the first pairing by index is the worse one; 40 is cut off
+  const GospaResult t = gospa(X, Y, 1.5, 1000.0);
+  EXPECT_EQ(t.assigned_count, 2);
+  EXPECT_EQ(t.false_count, 1);
+  // GOSPA^p = 0.002^p + 0.001^p + c^p / 2: the cut-off term is all of it to 1e-1900.
+  EXPECT_NEAR(t.distance, 1.5 * std::pow(0.5, 1.0 / 1000.0), 1e-12);
+  EXPECT_EQ(t.localisation, 0.0);  // 0.002^1000 is below the smallest double
+  Matrix Y2 = Y.leftCols(2);
+  const GospaResult u = gospa(X, Y2, 1.5, 1000.0);
+  EXPECT_NEAR(u.distance / (0.002 * std::pow(1.0 + std::pow(0.5, 1000.0), 1.0 / 1000.0)), 1.0, 1e-12);
+}
+
 TEST(Gospa, LargeOrdersWorkUpToWhereThePartsOverflow) {
   Matrix X(2, 2), Y(2, 1);
   X << 0, 100, 0, 0;

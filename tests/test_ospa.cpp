@@ -5,6 +5,7 @@
 #include <limits>
 #include <numeric>
 #include <random>
+#include <utility>
 
 #include "imfphd/core/error.hpp"
 #include "imfphd/metrics/ospa.hpp"
@@ -206,6 +207,37 @@ TEST(Ospa, DistancesOfPointsFarApartOrVeryCloseNeitherOverflowNorUnderflow) {
   EXPECT_NEAR(r.distance / 1e160, 1.0, 1e-12);
   EXPECT_NEAR(r.localisation / 1e160, 1.0, 1e-12);
   EXPECT_EQ(r.cardinality, 0.0);
+}
+
+// Regression: costs (d / c)^p that underflow counted as 0, so at p = 1000 a pair 0.5 apart scored
+// 0 (c = 1.5) and at p = 200 a subnormal cost lost six digits (c = 20); and among pairings whose
+// costs all underflow the assignment picked by ties, not by distance.
+TEST(Ospa, OrdersWhoseCostsUnderflowKeepTheirDistancesAndPairing) {
+  Matrix origin(2, 1), half(2, 1);
+  origin << 0, 0;
+  half << 0.5, 0;
+  for (const auto& [c, p] : {std::pair{1.5, 1000.0}, std::pair{20.0, 200.0}, std::pair{1e6, 100.0}}) {
+    const OspaResult r = ospa(origin, half, c, p);
+    EXPECT_NEAR(r.distance / 0.5, 1.0, 1e-12) << "c=" << c << " p=" << p;
+    EXPECT_NEAR(r.localisation / 0.5, 1.0, 1e-12) << "c=" << c << " p=" << p;
+    EXPECT_EQ(r.cardinality, 0.0);
+  }
+  // Every cost below 1e-1900; listed so that the first pairing by index is the worse one.
+  Matrix X(2, 2), Y(2, 2);
+  X << 0, 0.01, 0, 0;
+  Y << 0.012, 0.001, 0, 0;
+  const OspaResult r = ospa(X, Y, 1.5, 1000.0);
+  // Pairs 0.001 and 0.002 apart, not 0.012 and 0.009: (0.002^p + 0.001^p) / 2 to the 1/p.
+  const double expected = 0.002 * std::pow(0.5 * (1.0 + std::pow(0.5, 1000.0)), 1.0 / 1000.0);
+  EXPECT_NEAR(r.localisation / expected, 1.0, 1e-12);
+  EXPECT_NEAR(r.distance / expected, 1.0, 1e-12);
+  // With one point more on one side the cardinality part joins: ((2 (loc^p / c^p) + 1) / 3)^(1/p) c.
+  Matrix Y3(2, 3);
+  Y3 << 0.012, 0.001, 40, 0, 0, 0;
+  const OspaResult r3 = ospa(X, Y3, 1.5, 1000.0);
+  EXPECT_NEAR(r3.cardinality, 1.5 * std::pow(1.0 / 3.0, 1.0 / 1000.0), 1e-12);
+  EXPECT_NEAR(r3.distance, r3.cardinality, 1e-12);  // the localisation part is 1e-1900 of it
+  EXPECT_NEAR(r3.localisation / (expected * std::pow(2.0 / 3.0, 1.0 / 1000.0)), 1.0, 1e-12);
 }
 
 TEST(Ospa, RejectsInvalidArguments) {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "cut_off_pairing.hpp"
 #include "imfphd/core/error.hpp"
 #include "imfphd/metrics/assignment.hpp"
 #include "imfphd/metrics/ospa.hpp"
@@ -22,24 +23,34 @@ GospaResult gospa(const Matrix& X, const Matrix& Y, double c, double p) {
   // p-th-power parts are scaled back by c^p only at the end, and the distance by c after the root.
   // With alpha = 2, leaving a pair unassigned costs 1/2 + 1/2 = 1 in these units, so the optimum
   // over partial assignments (d < c only) equals the full assignment on min((d / c)^p, 1).
-  const Matrix cost = D.unaryExpr([c, p](double d) { return std::pow(std::min(d, c) / c, p); });
-  const Assignment a = solve_assignment(cost);
+  const CutOffPairing pairing = cut_off_pairing(D, c, p);
+  const Assignment& a = pairing.assignment;
   GospaResult result;
   double localisation = 0.0;
   for (int i = 0; i < n; ++i) {
     const int j = a.row_to_col[static_cast<std::size_t>(i)];
     if (j == kUnassigned || !(D(i, j) < c)) continue;
-    localisation += cost(i, j);
+    localisation += pairing.cost(i, j);
     ++result.assigned_count;
   }
   result.missed_count = n - result.assigned_count;
   result.false_count = m - result.assigned_count;
   const double unassigned = 0.5 * static_cast<double>(result.missed_count + result.false_count);
-  result.distance = c * std::pow(localisation + unassigned, 1.0 / p);
   const double c_p = std::pow(c, p);
-  result.localisation = c_p * localisation;
   result.missed = 0.5 * c_p * static_cast<double>(result.missed_count);
   result.false_targets = 0.5 * c_p * static_cast<double>(result.false_count);
+  if (!pairing.in_log_domain()) {
+    result.distance = c * std::pow(localisation + unassigned, 1.0 / p);
+    result.localisation = c_p * localisation;
+    return result;
+  }
+  // From the log domain: the distance stays right where the costs underflow (a p-th-power part
+  // below the smallest double is that small, and is reported so).
+  const double log_localisation = pairing.log_sum(D, c, true);
+  const double log_total =
+      unassigned > 0.0 ? log_add(log_localisation, std::log(unassigned)) : log_localisation;
+  result.distance = c * std::exp(log_total / p);
+  result.localisation = std::exp(log_localisation + p * std::log(c));
   return result;
 }
 

@@ -3,8 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <limits>
 #include <string>
 
+#include "cut_off_pairing.hpp"
 #include "imfphd/core/error.hpp"
 #include "imfphd/metrics/assignment.hpp"
 
@@ -41,13 +43,23 @@ OspaResult ospa(const Matrix& X, const Matrix& Y, double c, double p) {
 
   // In units of c, every cost (min(d, c) / c)^p lies in [0, 1], so no p overflows them (c^p does
   // for c = 20 and p >= 237); the root then returns to distance units.
-  const Matrix cost = D.unaryExpr([c, p](double d) { return std::pow(std::min(d, c) / c, p); });
-  const double localisation_sum = solve_assignment(cost).cost;
   const double max_nm = static_cast<double>(std::max(n, m));
   const double cardinality_sum = static_cast<double>(std::abs(m - n));
-  result.localisation = c * std::pow(localisation_sum / max_nm, 1.0 / p);
   result.cardinality = c * std::pow(cardinality_sum / max_nm, 1.0 / p);
-  result.distance = c * std::pow((localisation_sum + cardinality_sum) / max_nm, 1.0 / p);
+  const CutOffPairing pairing = cut_off_pairing(D, c, p);
+  if (!pairing.in_log_domain()) {
+    const double localisation_sum = pairing.assignment.cost;
+    result.localisation = c * std::pow(localisation_sum / max_nm, 1.0 / p);
+    result.distance = c * std::pow((localisation_sum + cardinality_sum) / max_nm, 1.0 / p);
+    return result;
+  }
+  // The roots from the log domain: (e^s / n)^(1/p) = e^((s - log n) / p). So a pair 0.5 apart is not
+  // scored as 0 at p = 1000 and c = 1.5.
+  const double log_sum = pairing.log_sum(D, c, false);
+  const double log_n = std::log(max_nm);
+  result.localisation = c * std::exp((log_sum - log_n) / p);
+  const double log_total = cardinality_sum > 0.0 ? log_add(log_sum, std::log(cardinality_sum)) : log_sum;
+  result.distance = c * std::exp((log_total - log_n) / p);
   return result;
 }
 

@@ -25,8 +25,10 @@ struct GospaResult {
 
 // GOSPA (alpha = 2) of order p >= 1 and cut-off c > 0 between truth X (d x n) and estimate Y
 // (d x m), one point per column. Solved exactly as an assignment on min(d^p, c^p); an optimal
-// pair with d >= c costs the same as leaving both points unassigned, and is reported so.
-// Throws InvalidArgument like ospa().
+// pair with d >= c costs the same as leaving both points unassigned, and is reported so. As in
+// ospa(), underflowing costs do not change the pairing or the distance; a p-th-power part below the
+// smallest double is reported as that (or 0). Throws InvalidArgument like ospa(), and when c^p
+// exceeds the largest double.
 GospaResult gospa(const Matrix& X, const Matrix& Y, double c, double p);
 
 }  // namespace imfphd

@@ -20,10 +20,11 @@ Matrix pairwise_distances(const Matrix& X, const Matrix& Y);
 
 // OSPA of order p >= 1 and cut-off c > 0 between X (d x n) and Y (d x m), one point per column.
 // Both empty gives 0; exactly one empty gives c. The pairing is the exact optimal assignment
-// on min(d, c)^p. It is computed in units of c, so no p overflows; a pair whose (d / c)^p underflows
-// (below 1e-308: d < c 10^(-308 / p), so d < 0.0008 c for p = 100) counts as 0, which changes the
-// result by less than that d. Throws InvalidArgument for bad c or p, non-finite points, or when both
-// sets are non-empty and their row counts differ.
+// on min(d, c)^p. It is computed in units of c, so no p overflows; where the pairing's costs
+// (d / c)^p underflow (d < c 10^(-308 / p): d < 0.0008 c for p = 100) it is found again on rescaled
+// costs and its sums are taken in the log domain, so the distances stay right for any p. Throws
+// InvalidArgument for bad c or p, non-finite points, or when both sets are non-empty and their row
+// counts differ.
 OspaResult ospa(const Matrix& X, const Matrix& Y, double c, double p);
 
 }  // namespace imfphd

@@ -1,0 +1,29 @@
+#pragma once
+// The optimal pairing OSPA and GOSPA share: the assignment on the costs (min(d, c) / c)^p, which
+// lie in [0, 1] for any p. Where the pairing's costs underflow (large p, or every pair far inside
+// c) it is found again on rescaled costs and its sums are taken in the log domain.
+#include "imfphd/core/types.hpp"
+#include "imfphd/metrics/assignment.hpp"
+
+namespace imfphd {
+
+struct CutOffPairing {
+  Assignment assignment;
+  Matrix cost;  // (min(d, c) / c)^p, what the pairing is first found on
+  // Empty unless the pairing's largest cost is below the smallest normal double and not 0 (all
+  // its pairs coincident): then p log(min(d, c) / c), and the sums must come from log_sum.
+  Matrix log_cost;
+
+  bool in_log_domain() const { return log_cost.size() > 0; }
+  // log of the sum of the assigned pairs' costs (only those with d < c when below_cut_off), from
+  // log_cost: -inf when there are none.
+  double log_sum(const Matrix& distances, double c, bool below_cut_off) const;
+};
+
+// D is the n x m matrix of distances.
+CutOffPairing cut_off_pairing(const Matrix& D, double c, double p);
+
+// log(exp(a) + exp(b)) without overflow or underflow.
+double log_add(double a, double b);
+
+}  // namespace imfphd
