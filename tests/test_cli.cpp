@@ -178,5 +178,22 @@ TEST(Cli, FitNoisePrintsAScenarioNoiseBlock) {
   EXPECT_NEAR(s.model.measurement.noise.components[0].weight, 0.7, 0.03);
 }
 
+// Regression: on eight samples every L above 1 collapsed to the one-component fit, and its BIC was
+// printed as "BIC with 4 components" without a word.
+TEST(Cli, FitNoiseSaysWhenAFitKeptFewerComponentsThanItsLine) {
+  const auto dir = scratch_dir("fitnoise_kept");
+  write_text(dir / "s.csv", "x\n-0.155\n-0.532\n1.030\n0.907\n0.412\n-0.977\n0.288\n0.211\n");
+  const auto r = run_cli("fit-noise " + (dir / "s.csv").string(), dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("# BIC with 1 components: "), std::string::npos) << r.out;
+  const auto line_of = [&](std::size_t L) {
+    const auto at = r.out.find("# BIC with " + std::to_string(L) + " components: ");
+    return at == std::string::npos ? std::string() : r.out.substr(at, r.out.find('\n', at) - at);
+  };
+  EXPECT_EQ(line_of(1).find("kept"), std::string::npos) << line_of(1);
+  for (std::size_t L = 2; L <= 4; ++L)
+    EXPECT_NE(line_of(L).find("(the fit kept 1: the others lost their support)"), std::string::npos) << r.out;
+}
+
 }  // namespace
 }  // namespace imfphd

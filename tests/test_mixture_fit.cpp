@@ -237,6 +237,8 @@ TEST(MixtureFit, DegenerateSamplesGiveValidMixtures) {
   EXPECT_TRUE(std::isfinite(fit.log_likelihood));
   EXPECT_TRUE(std::isfinite(fit.bic));
   EXPECT_LE(fit.mixture.size(), 4u);
+  ASSERT_EQ(fit.kept_by_components.size(), 1u);
+  EXPECT_EQ(fit.kept_by_components[0], fit.mixture.size());
 
   // Every sample identical: one component whose covariance is the floor.
   const Matrix same = Matrix::Constant(10, 2, 3.0);

@@ -9,6 +9,7 @@
 #include "imfphd/io/scenario_toml.hpp"
 #include "imfphd/noise/mixture_fit.hpp"
 #include "option_checks.hpp"
+#include "run_report.hpp"
 
 namespace imfphd::cli {
 
@@ -57,8 +58,7 @@ void add_fit_noise_command(CLI::App& app) {
               << samples.cols() << " from " << opts->samples << "\n"
               << "# components " << fit.mixture.size() << ", log-likelihood " << fit.log_likelihood
               << ", BIC " << fit.bic << (fit.converged ? "" : " (EM did not converge)") << "\n";
-    for (const auto& [L, bic] : fit.bic_by_components)
-      std::cout << "# BIC with " << L << " components: " << bic << "\n";
+    write_bic_lines(std::cout, fit);
     std::cout << noise_mixture_to_toml(fit.mixture);
   });
 }

@@ -108,6 +108,16 @@ std::string per_scan_csv(const FilterSummary& summary) {
   return text;
 }
 
+void write_bic_lines(std::ostream& out, const MixtureFit& fit) {
+  for (std::size_t e = 0; e < fit.bic_by_components.size(); ++e) {
+    const auto& [L, bic] = fit.bic_by_components[e];
+    out << "# BIC with " << L << " components: " << bic;
+    const std::size_t kept = e < fit.kept_by_components.size() ? fit.kept_by_components[e] : L;
+    if (kept < L) out << " (the fit kept " << kept << ": the others lost their support)";
+    out << "\n";
+  }
+}
+
 std::string fitted_noise_toml(const MixtureFit& fit, const NoiseFitConfig& config) {
   std::ostringstream out;
   out << std::setprecision(10);
@@ -119,8 +129,7 @@ std::string fitted_noise_toml(const MixtureFit& fit, const NoiseFitConfig& confi
     out << "# components " << fit.mixture.size() << ", log-likelihood " << fit.log_likelihood << ", BIC "
         << fit.bic << ", " << fit.iterations << " EM iterations"
         << (fit.converged ? "" : " (EM did not converge)") << "\n";
-    for (const auto& [L, bic] : fit.bic_by_components)
-      out << "# BIC with " << L << " components: " << bic << "\n";
+    write_bic_lines(out, fit);
   }
   out << "\n" << noise_mixture_to_toml(fit.mixture);
   return out.str();

@@ -5,6 +5,7 @@
 // folder as it was. run_info.json lists the files the run wrote ("files"); the next run into the
 // same folder removes the ones of that list it does not write again, and never any other file.
 #include <filesystem>
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -29,6 +30,9 @@ std::string per_scan_csv(const FilterSummary& summary);
 
 // The fitted mixture as [[noise]] tables (the scenario format), with its fit record as comments.
 std::string fitted_noise_toml(const MixtureFit& fit, const NoiseFitConfig& config);
+
+// "# BIC with L components: B" for every L the fit tried, saying so when its fit kept fewer.
+void write_bic_lines(std::ostream& out, const MixtureFit& fit);
 
 // Deterministic: no timing, no thread count.
 std::string summary_json(const Scenario& scenario, const ExperimentResult& result,

@@ -416,6 +416,7 @@ MixtureFit fit_mixture(const Matrix& samples, const MixtureFitOptions& options) 
         mixture_parameter_count(winner.params.size(), static_cast<std::size_t>(data.d), options.zero_mean);
     const double bic = -2.0 * winner.log_likelihood + static_cast<double>(p) * std::log(N);
     best.bic_by_components.emplace_back(L, bic);
+    best.kept_by_components.push_back(winner.params.size());
     if (bic < best.bic) {
       best.mixture = to_mixture(winner.params);
       best.log_likelihood = winner.log_likelihood;

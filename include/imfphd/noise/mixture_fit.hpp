@@ -37,6 +37,9 @@ struct MixtureFit {
   std::size_t iterations = 0;  // M-steps of the winning run
   bool converged = false;      // the winning run met the tolerance within max_iterations
   std::vector<std::pair<std::size_t, double>> bic_by_components;  // (L, BIC) for every L tried
+  // Per entry of bic_by_components: the components its fit kept, fewer than L when some lost their
+  // support (its BIC is then that smaller fit's).
+  std::vector<std::size_t> kept_by_components;
 };
 
 // Fits a Gaussian mixture to `samples` (N x d, one row per sample). Deterministic for a given seed.
