@@ -153,8 +153,13 @@ TEST(CliOutputs, NotesGoToStderrOnlyWhenItIsATerminal) {
       dir);
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_EQ(r.err, "");
-  EXPECT_NE(read_text(dir / "t2" / "figures" / "tradeoff.gp").find("set xrange ["), std::string::npos);
+  const std::string tradeoff = read_text(dir / "t2" / "figures" / "tradeoff.gp");
+  EXPECT_NE(tradeoff.find("set xrange ["), std::string::npos);
   EXPECT_TRUE(fs::is_regular_file(dir / "t2" / "figures" / "tradeoff.png"));
+  // The filters' labels go above and below their points by turns (IMF and the exact mixture filter,
+  // of about the same cost and accuracy, printed one over the other).
+  EXPECT_NE(tradeoff.find("every 2::0 using 1:2:3 with labels offset 0,1"), std::string::npos) << tradeoff;
+  EXPECT_NE(tradeoff.find("every 2::1 using 1:2:3 with labels offset 0,-1"), std::string::npos) << tradeoff;
 }
 
 TEST(CliOutputs, SimulateThenTrackReproducesRunsFirstRunForEveryFilter) {

@@ -310,7 +310,10 @@ FigureFiles experiment_figures(const ExperimentResult& result) {
                        "set yrange [0:*]\n"
                        "plot 'tradeoff.dat' index 0 using 1:2 with points pt 7 ps 1.5 lc rgb \"#1b9e77\" "
                        "title \"Gaussian-mixture filters\", "
-                       "'' index 0 using 1:2:3 with labels offset 0,1 notitle";
+                       // Labels above and below by turns: two filters of about the same cost and
+                       // accuracy (IMF and the exact mixture filter, say) would print one over the other.
+                       "'' index 0 every 2::0 using 1:2:3 with labels offset 0,1 notitle, "
+                       "'' index 0 every 2::1 using 1:2:3 with labels offset 0,-1 notitle";
     if (any_particles)
       plot +=
           ", '' index 1 using 1:2 with linespoints lw 2 pt 5 lc rgb \"#d95f02\" title \"smc-phd\", "
