@@ -28,6 +28,32 @@ TEST(CliBench, WritesOneJsonRowPerTileCountAndFilterWithTheDocumentedKeys) {
   EXPECT_NE(r.out.find("ms median"), std::string::npos) << "a table is printed";
 }
 
+TEST(CliBench, PhasesAddTheStepTimesToTheTableAndTheJson) {
+  const auto dir = testing::scratch_dir("benchphases");
+  const char* steps[] = {"ms_predict_median", "ms_update_median", "ms_reduce_median", "ms_extract_median"};
+  const auto plain = dir / "plain.json";
+  ASSERT_EQ(
+      testing::run_cli("bench --tiles 1 --scans 2 --min-time 0 --no-figure --out " + plain.string(), dir)
+          .status,
+      0);
+  for (const char* key : steps)
+    EXPECT_FALSE(nlohmann::json::parse(testing::read_text(plain))[0].contains(key)) << key;
+
+  const auto out = dir / "phases.json";
+  const auto r = testing::run_cli(
+      "bench --tiles 1,4 --scans 2 --min-time 0 --phases --no-figure --out " + out.string(), dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto rows = nlohmann::json::parse(testing::read_text(out));
+  ASSERT_EQ(rows.size(), 2u);
+  for (const auto& row : rows)
+    for (const char* key : steps) {
+      ASSERT_TRUE(row.contains(key)) << key;
+      EXPECT_GE(row[key].get<double>(), 0.0) << key;
+    }
+  for (const char* column : {"predict", "update", "reduce", "extract"})
+    EXPECT_NE(r.out.find(column), std::string::npos) << column;
+}
+
 TEST(CliBench, RejectsAnUnknownFilterAndBadTiles) {
   const auto dir = testing::scratch_dir("benchbad");
   EXPECT_NE(testing::run_cli("bench --tiles 0", dir).status, 0);

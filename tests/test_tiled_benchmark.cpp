@@ -44,6 +44,25 @@ TEST(TiledBenchmark, AShortWorldIsRerunWhole) {
   EXPECT_LE(rerun[0].ms_per_scan_median, rerun[0].ms_per_scan_p90);
 }
 
+TEST(TiledBenchmark, StepTimesAreGivenOnlyWhenAskedFor) {
+  EXPECT_FALSE(run_tiled_benchmark(one_tile(0.0))[0].phases.has_value());
+  TiledBenchOptions options = one_tile(0.0);
+  options.phases = true;
+  const auto rows = run_tiled_benchmark(options);
+  ASSERT_EQ(rows.size(), 1u);
+  ASSERT_TRUE(rows[0].phases.has_value());
+  EXPECT_EQ(rows[0].timed_scans, 2u);
+  const ScanPhaseTimes& t = *rows[0].phases;
+  for (const double ms : {t.predict, t.update, t.reduce, t.extract}) {
+    EXPECT_TRUE(std::isfinite(ms));
+    EXPECT_GE(ms, 0.0);
+  }
+  // The update of a paper scan (a hundred components against a dozen measurements) takes
+  // microseconds, far above the clock's resolution: a step left untimed would read 0.
+  EXPECT_GT(t.update, 0.0);
+  EXPECT_GT(t.reduce, 0.0);
+}
+
 TEST(TiledBenchmark, RefusesANegativeOrNonFiniteMinimumTime) {
   for (const double bad :
        {-1.0, std::numeric_limits<double>::infinity(), std::numeric_limits<double>::quiet_NaN()})

@@ -25,31 +25,50 @@ struct BenchOptions {
   double min_time = TiledBenchOptions{}.min_seconds;
   std::string out;
   bool figure = true;
+  bool phases = false;
 };
 
 std::string rows_json(const std::vector<TiledBenchRow>& rows) {
   nlohmann::ordered_json out = nlohmann::ordered_json::array();
-  for (const auto& r : rows)
-    out.push_back({{"tiles", r.tiles},
-                   {"targets", r.targets},
-                   {"measurements_per_scan", r.measurements_per_scan},
-                   {"components", r.components},
-                   {"filter", r.filter},
-                   {"threads", r.threads},
-                   {"ms_per_scan_median", r.ms_per_scan_median},
-                   {"ms_per_scan_p90", r.ms_per_scan_p90}});
+  for (const auto& r : rows) {
+    nlohmann::ordered_json row = {{"tiles", r.tiles},
+                                  {"targets", r.targets},
+                                  {"measurements_per_scan", r.measurements_per_scan},
+                                  {"components", r.components},
+                                  {"filter", r.filter},
+                                  {"threads", r.threads},
+                                  {"ms_per_scan_median", r.ms_per_scan_median},
+                                  {"ms_per_scan_p90", r.ms_per_scan_p90}};
+    if (r.phases) {
+      row["ms_predict_median"] = r.phases->predict;
+      row["ms_update_median"] = r.phases->update;
+      row["ms_reduce_median"] = r.phases->reduce;
+      row["ms_extract_median"] = r.phases->extract;
+    }
+    out.push_back(std::move(row));
+  }
   return out.dump(2) + "\n";
 }
 
+// With phases, four more columns: the median milliseconds of each step of a scan.
 void print_table(std::ostream& os, const std::vector<TiledBenchRow>& rows) {
+  const bool phases = !rows.empty() && rows.front().phases.has_value();
   os << std::left << std::setw(7) << "tiles" << std::setw(9) << "targets" << std::setw(14) << "meas/scan"
      << std::setw(12) << "components" << std::setw(16) << "filter" << std::setw(9) << "threads" << std::right
-     << std::setw(12) << "ms median" << std::setw(12) << "ms p90" << '\n';
-  for (const auto& r : rows)
+     << std::setw(12) << "ms median" << std::setw(12) << "ms p90";
+  if (phases)
+    for (const char* step : {"predict", "update", "reduce", "extract"}) os << std::setw(12) << step;
+  os << '\n';
+  for (const auto& r : rows) {
     os << std::left << std::setw(7) << r.tiles << std::setw(9) << r.targets << std::setw(14) << std::fixed
        << std::setprecision(1) << r.measurements_per_scan << std::setw(12) << r.components << std::setw(16)
        << r.filter << std::setw(9) << r.threads << std::right << std::setprecision(4) << std::setw(12)
-       << r.ms_per_scan_median << std::setw(12) << r.ms_per_scan_p90 << '\n';
+       << r.ms_per_scan_median << std::setw(12) << r.ms_per_scan_p90;
+    if (r.phases)
+      for (const double ms : {r.phases->predict, r.phases->update, r.phases->reduce, r.phases->extract})
+        os << std::setw(12) << ms;
+    os << '\n';
+  }
 }
 
 // Time per scan against targets on log-log axes, one line per filter.
@@ -101,6 +120,9 @@ void add_bench_command(CLI::App& app) {
   cmd->add_option("--out", opts->out, "Write the rows as JSON to this file (and the figure next to it)")
       ->check(non_empty_path());
   cmd->add_flag("!--no-figure", opts->figure, "Do not draw the time-per-scan figure");
+  cmd->add_flag("--phases", opts->phases,
+                "Also time each step of a scan (predict, update, reduce, extract): median ms per scan of "
+                "each, as columns of the table and ms_<step>_median keys of the JSON");
   cmd->callback([opts] {
     TiledBenchOptions options;
     options.tiles.clear();
@@ -110,6 +132,7 @@ void add_bench_command(CLI::App& app) {
     options.threads = opts->threads;
     options.seed = opts->seed;
     options.min_seconds = opts->min_time;
+    options.phases = opts->phases;
     const std::vector<std::string> filters = split_list("--filters", opts->filters);
     options.filters = parse_filter_list("--filters", opts->filters);
     const std::filesystem::path out(opts->out);

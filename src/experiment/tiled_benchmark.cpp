@@ -11,6 +11,12 @@
 namespace imfphd {
 namespace {
 
+using Clock = std::chrono::steady_clock;
+
+double milliseconds(Clock::time_point from, Clock::time_point to) {
+  return std::chrono::duration<double, std::milli>(to - from).count();
+}
+
 // The q-quantile by the nearest-rank rule on sorted values.
 double quantile(std::vector<double> values, double q) {
   std::sort(values.begin(), values.end());
@@ -44,19 +50,31 @@ std::vector<TiledBenchRow> run_tiled_benchmark(const TiledBenchOptions& options)
       row.filter = std::string(filter_name(kind));
       row.threads = options.threads;
       std::vector<double> ms;
-      const auto started = std::chrono::steady_clock::now();
+      std::vector<double> phase_ms[4];  // predict, update, reduce, extract
+      const auto started = Clock::now();
       for (int run = 0; run < kMaxBenchRuns; ++run) {
-        if (run > 0 && std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count() >=
-                           options.min_seconds)
-          break;
+        if (run > 0 && milliseconds(started, Clock::now()) >= 1000.0 * options.min_seconds) break;
         auto filter = make_filter(kind, s.model);
         for (int k = 1; k <= last; ++k) {
           const MeasurementSet& Z = sim.measurements.at(k);
-          const auto t0 = std::chrono::steady_clock::now();
-          filter->step(Z);
-          const auto t1 = std::chrono::steady_clock::now();
+          Clock::time_point t[5];
+          t[0] = Clock::now();
+          if (options.phases) {
+            filter->predict();
+            t[1] = Clock::now();
+            filter->update(Z);
+            t[2] = Clock::now();
+            filter->reduce();
+            t[3] = Clock::now();
+            filter->extract();
+          } else {
+            filter->step(Z);
+          }
+          t[4] = Clock::now();
           if (k < first_timed) continue;
-          ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+          ms.push_back(milliseconds(t[0], t[4]));
+          if (options.phases)
+            for (int p = 0; p < 4; ++p) phase_ms[p].push_back(milliseconds(t[p], t[p + 1]));
           row.targets = std::max(row.targets, sim.truth.at(k).size());
           row.measurements_per_scan += static_cast<double>(Z.cols());
           row.components += static_cast<double>(filter->size());
@@ -67,6 +85,9 @@ std::vector<TiledBenchRow> run_tiled_benchmark(const TiledBenchOptions& options)
       row.components /= static_cast<double>(ms.size());
       row.ms_per_scan_median = quantile(ms, 0.5);
       row.ms_per_scan_p90 = quantile(ms, 0.9);
+      if (options.phases)
+        row.phases = ScanPhaseTimes{quantile(phase_ms[0], 0.5), quantile(phase_ms[1], 0.5),
+                                    quantile(phase_ms[2], 0.5), quantile(phase_ms[3], 0.5)};
       rows.push_back(std::move(row));
     }
   }

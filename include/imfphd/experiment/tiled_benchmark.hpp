@@ -1,8 +1,10 @@
 #pragma once
 // The tiled paper world benchmark behind `imfphd bench` (issue 5): T copies of the paper world
 // side by side (tile_scenario), each filter run over one simulated run, with the time of
-// filter.step(Z) (predict, update, reduce, extract; not the simulation) measured per scan.
+// filter.step(Z) (predict, update, reduce, extract; not the simulation) measured per scan, and
+// optionally the time of each of those steps.
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -26,6 +28,18 @@ struct TiledBenchOptions {
   // scans last about a millisecond and a half, so one run's median was whatever this machine did
   // in that moment: 43 to 58 us for the same paper scan from one run to the next.
   double min_seconds = 0.25;
+  // Also time predict, update, reduce and extract one by one (four clock reads a scan instead of
+  // two), so a slow scan shows which step it was slow in.
+  bool phases = false;
+};
+
+// Median milliseconds per scan of each step of a scan (TiledBenchOptions::phases). Medians of
+// the steps need not add up to the median of the whole.
+struct ScanPhaseTimes {
+  double predict = 0.0;
+  double update = 0.0;
+  double reduce = 0.0;
+  double extract = 0.0;
 };
 
 inline constexpr int kMaxBenchRuns = 1000;
@@ -40,7 +54,8 @@ struct TiledBenchRow {
   std::size_t threads = 1;
   double ms_per_scan_median = 0.0;
   double ms_per_scan_p90 = 0.0;
-  std::size_t timed_scans = 0;  // over all runs (not written to the JSON)
+  std::size_t timed_scans = 0;           // over all runs (not written to the JSON)
+  std::optional<ScanPhaseTimes> phases;  // with TiledBenchOptions::phases
 };
 
 // The filters assume the true (oracle) noise mixture. Throws InvalidArgument on bad options
