@@ -28,7 +28,7 @@ struct TiledBenchOptions {
   // scans last about a millisecond and a half, so one run's median was whatever this machine did
   // in that moment: 43 to 58 us for the same paper scan from one run to the next.
   double min_seconds = 0.25;
-  // Also time predict, update, reduce and extract one by one (four clock reads a scan instead of
+  // Also time predict, update, reduce and extract one by one (five clock reads a scan instead of
   // two), so a slow scan shows which step it was slow in.
   bool phases = false;
 };
