@@ -140,6 +140,41 @@ TEST(Reduction, WeightlessComponentsMergeWithoutNaN) {
   }
 }
 
+// The moment match depends only on the weights' ratios, so weights scaled by a power of two
+// (here exactly representable: subnormal ones, which T = 0 keeps, and ones near DBL_MAX) must
+// give the same moments bit for bit. Unscaled, w m and w P underflowed (the covariance lost its
+// small entries and was not positive definite) or overflowed (the mean became inf).
+TEST(Reduction, MergedMomentsDependOnlyOnTheWeightsRatiosDownToSubnormalAndUpToHugeWeights) {
+  StateCovariance<4> P = StateVector<4>(1.1e-3, 0.7, 2.1, 0.9).asDiagonal();
+  P(0, 1) = P(1, 0) = -9e-4;
+  const auto members = [&](double w_scale) {
+    C4 a = make(0.75 * w_scale, StateVector<4>(2224.8, 0.5, 2.0, -0.5), 1.0, 1);
+    C4 b = make(0.25 * w_scale, StateVector<4>(2224.81, 0.52, 2.01, -0.5), 1.0, 2);
+    a.P = P;
+    b.P = 1.5 * P;
+    a.models = {{0.9, a.m, a.P}, {0.1, a.m, 2.0 * a.P}};
+    b.models = {{0.5, b.m, b.P}, {0.5, b.m, 2.0 * b.P}};
+    return std::vector<C4>{a, b};
+  };
+  const C4 reference = merge_brute_force(members(1.0), 4.0).at(0);
+  ASSERT_TRUE(Eigen::LLT<StateCovariance<4>>(reference.P).info() == Eigen::Success);
+  for (const double w_scale : {std::ldexp(1.0, -1068), std::ldexp(1.0, -1040), std::ldexp(1.0, 1000)}) {
+    for (const auto& merged :
+         {merge_brute_force(members(w_scale), 4.0), merge_bucketed(members(w_scale), 4.0, 0, 2)}) {
+      ASSERT_EQ(merged.size(), 1u) << w_scale;
+      EXPECT_EQ(merged[0].w, w_scale) << "0.75 + 0.25, scaled";
+      EXPECT_TRUE(merged[0].m == reference.m) << w_scale << ": " << merged[0].m.transpose();
+      EXPECT_TRUE(merged[0].P == reference.P) << w_scale << ":\n" << merged[0].P;
+      ASSERT_EQ(merged[0].models.size(), 2u);
+      for (std::size_t u = 0; u < 2; ++u) {
+        EXPECT_EQ(merged[0].models[u].theta, reference.models[u].theta) << w_scale;
+        EXPECT_TRUE(merged[0].models[u].m == reference.models[u].m) << w_scale;
+        EXPECT_TRUE(merged[0].models[u].P == reference.models[u].P) << w_scale;
+      }
+    }
+  }
+}
+
 TEST(Reduction, MergedMomentsAreTheMomentMatch) {
   const C4 a = make(0.6, StateVector<4>(0, 0, 0, 0), 1.0, 7);
   const C4 b = make(0.2, StateVector<4>(1, 0, 0.5, 0), 2.0, 8);

@@ -38,13 +38,24 @@ template <int NX, class Index>
 GmComponent<NX> merge_members(const std::vector<GmComponent<NX>>& components,
                               std::span<const Index> members) {
   const GmComponent<NX>& head = components[members.front()];
+  // The moments are weighted by w / 2^e, 2^e about the head's weight (a power of two, held
+  // within 2^-1000..2^1000 so that it is one itself): scaling by it is exact, so the result is the
+  // unscaled sums' bit for bit wherever those neither underflow nor overflow, and subnormal
+  // weights (T = 0 keeps them) or weights near DBL_MAX no longer round w m and w P away (a
+  // covariance so matched was not positive definite).
+  const double scale = std::isfinite(head.w) && head.w > 0.0
+                           ? std::ldexp(1.0, std::clamp(-std::ilogb(head.w), -1000, 1000))
+                           : 1.0;
+  const auto weight = [&](auto i) { return components[i].w * scale; };
   GmComponent<NX> out;
   out.label = head.label;
   out.w = 0.0;
+  double scaled_w = 0.0;
   out.m = StateVector<NX>::Zero(head.m.size());
   for (auto i : members) {
     out.w += components[i].w;
-    out.m += components[i].w * components[i].m;
+    scaled_w += weight(i);
+    out.m += weight(i) * components[i].m;
   }
   if (!(out.w > 0.0)) {  // weightless members (T = 0 keeps them): no moments to match, so the head's
     const double w = out.w;
@@ -52,13 +63,13 @@ GmComponent<NX> merge_members(const std::vector<GmComponent<NX>>& components,
     out.w = w;
     return out;
   }
-  out.m /= out.w;
+  out.m /= scaled_w;
   out.P = StateCovariance<NX>::Zero(head.P.rows(), head.P.cols());
   for (auto i : members) {
     const StateVector<NX> d = components[i].m - out.m;
-    out.P.noalias() += components[i].w * (components[i].P + d * d.transpose());
+    out.P.noalias() += weight(i) * (components[i].P + d * d.transpose());
   }
-  out.P /= out.w;
+  out.P /= scaled_w;
   symmetrize(out.P);
 
   const std::size_t L = head.models.size();
@@ -69,16 +80,16 @@ GmComponent<NX> merge_members(const std::vector<GmComponent<NX>>& components,
     double mass = 0.0;
     mu.m = StateVector<NX>::Zero(head.m.size());
     for (auto i : members) {
-      const double a = components[i].w * components[i].models[u].theta;
+      const double a = weight(i) * components[i].models[u].theta;
       mass += a;
       mu.m += a * components[i].models[u].m;
     }
-    mu.theta = mass / out.w;
+    mu.theta = mass / scaled_w;
     if (mass > 0.0) {
       mu.m /= mass;
       mu.P = StateCovariance<NX>::Zero(head.P.rows(), head.P.cols());
       for (auto i : members) {
-        const double a = components[i].w * components[i].models[u].theta;
+        const double a = weight(i) * components[i].models[u].theta;
         const StateVector<NX> d = components[i].models[u].m - mu.m;
         mu.P.noalias() += a * (components[i].models[u].P + d * d.transpose());
       }
