@@ -175,6 +175,41 @@ TEST(Reduction, MergedMomentsDependOnlyOnTheWeightsRatiosDownToSubnormalAndUpToH
   }
 }
 
+// Likewise a model's moments depend only on the ratios of its members' w theta: a theta that
+// underflowed to a subnormal (IMF's exp) must still give that model a positive-definite
+// covariance, and thetas scaled by a power of two the same moments bit for bit.
+TEST(Reduction, PerModelMomentsSurviveSubnormalModelProbabilities) {
+  StateCovariance<4> P;
+  P << 1.41, 1.05, 0.49, 0.21, 1.05, 1.30, 0.19, 0.12, 0.49, 0.19, 3.46, 1.76, 0.21, 0.12, 1.76, 1.47;
+  const auto members = [&](double theta_scale) {
+    C4 a = make(4.9e-4, StateVector<4>(620.1, 1.0, 300.0, -1.0), 1.0, 1);
+    C4 b = make(3.3e-4, StateVector<4>(620.2, 1.1, 300.1, -1.0), 1.0, 2);
+    a.P = b.P = P;
+    a.models = {{1.0, a.m, 0.03 * P}, {0.75 * theta_scale, a.m, 0.03 * P}};
+    b.models = {{1.0, b.m, 0.05 * P}, {0.25 * theta_scale, b.m, 0.02 * P}};
+    return std::vector<C4>{a, b};
+  };
+  const C4 reference = merge_brute_force(members(1.0), 4.0).at(0);
+  for (const double theta_scale : {std::ldexp(1.0, -1060), std::ldexp(1.0, -1030)}) {
+    for (const auto& merged :
+         {merge_brute_force(members(theta_scale), 4.0), merge_bucketed(members(theta_scale), 4.0, 0, 2)}) {
+      ASSERT_EQ(merged.size(), 1u);
+      const auto& mu = merged[0].models[1];
+      EXPECT_GT(mu.theta, 0.0);
+      EXPECT_TRUE(mu.m == reference.models[1].m) << theta_scale << ": " << mu.m.transpose();
+      EXPECT_TRUE(mu.P == reference.models[1].P) << theta_scale << ":\n" << mu.P;
+      EXPECT_TRUE(Eigen::LLT<StateCovariance<4>>(mu.P).info() == Eigen::Success);
+      EXPECT_TRUE(merged[0].models[0].P == reference.models[0].P);
+    }
+  }
+  // One member's theta subnormal, the other's zero: the model's covariance is that member's.
+  auto lone = members(1.0);
+  lone[0].models[1].theta = 1.31e-319;
+  lone[1].models[1].theta = 0.0;
+  const auto merged = merge_brute_force(lone, 4.0).at(0);
+  EXPECT_TRUE(merged.models[1].P.isApprox(lone[0].models[1].P, 1e-12)) << merged.models[1].P;
+}
+
 TEST(Reduction, MergedMomentsAreTheMomentMatch) {
   const C4 a = make(0.6, StateVector<4>(0, 0, 0, 0), 1.0, 7);
   const C4 b = make(0.2, StateVector<4>(1, 0, 0.5, 0), 2.0, 8);

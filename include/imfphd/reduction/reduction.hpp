@@ -77,23 +77,36 @@ GmComponent<NX> merge_members(const std::vector<GmComponent<NX>>& components,
   out.models.resize(L);
   for (std::size_t u = 0; u < L; ++u) {
     auto& mu = out.models[u];
-    double mass = 0.0;
+    // The model's moments are weighted by w theta scaled again, by a power of two about the
+    // largest of them (its exponent from the factors', which do not round): a theta that
+    // underflowed to a subnormal (emit's exp) would otherwise round its model's covariance away.
+    // Exact scaling again, so wherever nothing underflows the moments are the unscaled sums'.
+    int exponent = std::numeric_limits<int>::min();
+    for (auto i : members) {
+      const double w = weight(i), theta = components[i].models[u].theta;
+      if (w > 0.0 && theta > 0.0 && std::isfinite(w) && std::isfinite(theta))
+        exponent = std::max(exponent, std::ilogb(w) + std::ilogb(theta));
+    }
+    const double model_scale = exponent == std::numeric_limits<int>::min()
+                                   ? 1.0
+                                   : std::ldexp(1.0, std::clamp(-exponent, -1000, 1000));
+    const auto model_weight = [&](auto i) { return weight(i) * model_scale * components[i].models[u].theta; };
+    double mass = 0.0, scaled_mass = 0.0;
     mu.m = StateVector<NX>::Zero(head.m.size());
     for (auto i : members) {
-      const double a = weight(i) * components[i].models[u].theta;
-      mass += a;
-      mu.m += a * components[i].models[u].m;
+      mass += weight(i) * components[i].models[u].theta;
+      scaled_mass += model_weight(i);
+      mu.m += model_weight(i) * components[i].models[u].m;
     }
     mu.theta = mass / scaled_w;
-    if (mass > 0.0) {
-      mu.m /= mass;
+    if (scaled_mass > 0.0) {
+      mu.m /= scaled_mass;
       mu.P = StateCovariance<NX>::Zero(head.P.rows(), head.P.cols());
       for (auto i : members) {
-        const double a = weight(i) * components[i].models[u].theta;
         const StateVector<NX> d = components[i].models[u].m - mu.m;
-        mu.P.noalias() += a * (components[i].models[u].P + d * d.transpose());
+        mu.P.noalias() += model_weight(i) * (components[i].models[u].P + d * d.transpose());
       }
-      mu.P /= mass;
+      mu.P /= scaled_mass;
       symmetrize(mu.P);
     } else {
       mu.m = out.m;
