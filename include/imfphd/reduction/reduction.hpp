@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <array>
 #include <atomic>
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -32,6 +33,18 @@ void prune(std::vector<GmComponent<NX>>& components, double T) {
   std::erase_if(components, [T](const GmComponent<NX>& c) { return !(c.w >= T); });
 }
 
+namespace detail {
+// floor(log2 w) of a finite w > 0, from its bits (no library call: it runs once per merge). A
+// subnormal counts as -1023, above its true exponent, which is all merge_members needs.
+inline int binary_exponent(double w) {
+  return static_cast<int>((std::bit_cast<std::uint64_t>(w) >> 52) & 0x7ff) - 1023;
+}
+// 2^e with e held within -1000..1000, so that it is a normal double and scaling by it is exact.
+inline double power_of_two(int e) {
+  return std::bit_cast<double>(static_cast<std::uint64_t>(std::clamp(e, -1000, 1000) + 1023) << 52);
+}
+}  // namespace detail
+
 // Moment-matched merge of the components at `members` (the first is the heaviest, whose label
 // is kept). Per-model moments are merged too when the components carry them (section 3, step 6).
 template <int NX, class Index>
@@ -39,13 +52,12 @@ GmComponent<NX> merge_members(const std::vector<GmComponent<NX>>& components,
                               std::span<const Index> members) {
   const GmComponent<NX>& head = components[members.front()];
   // The moments are weighted by w / 2^e, 2^e about the head's weight (a power of two, held
-  // within 2^-1000..2^1000 so that it is one itself): scaling by it is exact, so the result is the
+  // within 2^-1000..2^1000 so that it is a normal double): scaling by it is exact, so the result is the
   // unscaled sums' bit for bit wherever those neither underflow nor overflow, and subnormal
   // weights (T = 0 keeps them) or weights near DBL_MAX no longer round w m and w P away (a
   // covariance so matched was not positive definite).
-  const double scale = std::isfinite(head.w) && head.w > 0.0
-                           ? std::ldexp(1.0, std::clamp(-std::ilogb(head.w), -1000, 1000))
-                           : 1.0;
+  const double scale =
+      std::isfinite(head.w) && head.w > 0.0 ? detail::power_of_two(-detail::binary_exponent(head.w)) : 1.0;
   const auto weight = [&](auto i) { return components[i].w * scale; };
   GmComponent<NX> out;
   out.label = head.label;
@@ -85,11 +97,10 @@ GmComponent<NX> merge_members(const std::vector<GmComponent<NX>>& components,
     for (auto i : members) {
       const double w = weight(i), theta = components[i].models[u].theta;
       if (w > 0.0 && theta > 0.0 && std::isfinite(w) && std::isfinite(theta))
-        exponent = std::max(exponent, std::ilogb(w) + std::ilogb(theta));
+        exponent = std::max(exponent, detail::binary_exponent(w) + detail::binary_exponent(theta));
     }
-    const double model_scale = exponent == std::numeric_limits<int>::min()
-                                   ? 1.0
-                                   : std::ldexp(1.0, std::clamp(-exponent, -1000, 1000));
+    const double model_scale =
+        exponent == std::numeric_limits<int>::min() ? 1.0 : detail::power_of_two(-exponent);
     const auto model_weight = [&](auto i) { return weight(i) * model_scale * components[i].models[u].theta; };
     double mass = 0.0, scaled_mass = 0.0;
     mu.m = StateVector<NX>::Zero(head.m.size());
