@@ -63,6 +63,21 @@ void BM_KalmanUpdateTerms(benchmark::State& state) {
 }
 BENCHMARK(BM_KalmanUpdateTerms);
 
+// The same terms through the position-sensor path the filters take for this H (measurement_axes).
+void BM_KalmanUpdateTermsOnAxes(benchmark::State& state) {
+  const auto& p = pieces();
+  const auto& c = p.predicted.front();
+  const auto& n = p.model.noise.back();
+  const MeasurementAxes<2> axes = *measurement_axes<2, 4>(p.model.H);
+  for (auto _ : state) {
+    UpdateTerms<4, 2> t;
+    kalman_innovation_terms<4, 2>(t, c.m, c.P, axes, n.mu, n.R);
+    kalman_gain_terms<4, 2>(t, c.P, axes, n.R);
+    benchmark::DoNotOptimize(t);
+  }
+}
+BENCHMARK(BM_KalmanUpdateTermsOnAxes);
+
 void BM_ScorePair(benchmark::State& state) {
   const auto& p = pieces();
   const MeasurementVector<2> z = p.Z.col(0);

@@ -164,7 +164,10 @@ class GmPhdEngine {
                         for (std::size_t u = 0; u < L; ++u) {
                           const auto& n = model_.noise[u];
                           const auto [m, P] = moments(j, u);
-                          kalman_innovation_terms<NX, NZ>(terms_[j * L + u], m, P, model_.H, n.mu, n.R);
+                          if (model_.axes)
+                            kalman_innovation_terms<NX, NZ>(terms_[j * L + u], m, P, *model_.axes, n.mu, n.R);
+                          else
+                            kalman_innovation_terms<NX, NZ>(terms_[j * L + u], m, P, model_.H, n.mu, n.R);
                         }
                     });
     if (model_.brute_force)
@@ -465,7 +468,10 @@ class GmPhdEngine {
       for (std::size_t u = 0; u < L; ++u) {
         if (!terms_[j * L + u].valid) continue;
         static_cast<InnovationTerms<NX, NZ>&>(s.gains[u]) = terms_[j * L + u];
-        kalman_gain_terms<NX, NZ>(s.gains[u], moments(j, u).second, model_.H, model_.noise[u].R);
+        if (model_.axes)
+          kalman_gain_terms<NX, NZ>(s.gains[u], moments(j, u).second, *model_.axes, model_.noise[u].R);
+        else
+          kalman_gain_terms<NX, NZ>(s.gains[u], moments(j, u).second, model_.H, model_.noise[u].R);
         gains_changed = gains_changed || !s.gains[u].valid;
       }
       if (gains_changed && !any_kept(j, p0, p1, s)) continue;

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <thread>
 #include <vector>
 
@@ -34,6 +35,7 @@ struct GmModel {
   std::vector<SpawnTerm<NX>> spawns;
   std::vector<GmComponent<NX>> births;  // labels are assigned when they enter
   MeasurementMatrix<NZ, NX> H;
+  std::optional<MeasurementAxes<NZ>> axes;  // the axes H reads, when it is a position sensor's
   double p_D = 1.0;
   std::vector<NoiseTerm<NX, NZ>> noise;  // the filter's noise mixture (L terms)
   double kappa = 0.0;                    // clutter intensity lambda_c / |V|
@@ -61,6 +63,7 @@ struct GmModel {
       g.births.push_back(std::move(c));
     }
     g.H = model.measurement.H;
+    g.axes = measurement_axes<NZ, NX>(g.H);
     g.p_D = model.measurement.p_D;
     for (const auto& n : model.measurement.noise.components)
       g.noise.push_back({n.weight, n.mean, n.covariance});

@@ -3,6 +3,8 @@
 // filters can use fixed-size types for the common 4-state / 2-measurement model.
 #include <Eigen/Dense>
 #include <cmath>
+#include <limits>
+#include <optional>
 
 #include "imfphd/gaussian/gaussian.hpp"
 
@@ -65,20 +67,10 @@ struct UpdateTerms : InnovationTerms<NX, NZ> {
   StateCovariance<NX> P_post;
 };
 
-// The innovation part of the terms (eta, S^-1, log-normaliser): all that gating and the
-// likelihood need. Cheap, so it is computed for every component; the gain and posterior
-// covariance follow only for components that gate at least one measurement.
+// The rest of the innovation terms from the innovation covariance S: its diagonal, and, when S
+// is positive definite, its inverse and log-normaliser (valid stays false otherwise).
 template <int NX, int NZ>
-void kalman_innovation_terms(InnovationTerms<NX, NZ>& t, const StateVector<NX>& m,
-                             const StateCovariance<NX>& P, const MeasurementMatrix<NZ, NX>& H,
-                             const MeasurementVector<NZ>& mu, const MeasurementCovariance<NZ>& R) {
-  t.valid = false;
-  t.log_norm = 0.0;
-  t.eta.noalias() = H * m;
-  t.eta += mu;
-  const Eigen::Matrix<double, NZ, NX> HP = H * P;
-  MeasurementCovariance<NZ> S = R;
-  S.noalias() += HP * H.transpose();
+void complete_innovation_terms(InnovationTerms<NX, NZ>& t, MeasurementCovariance<NZ>& S) {
   symmetrize(S);
   t.S_diag = S.diagonal();
   if constexpr (NZ == 2) {
@@ -103,6 +95,23 @@ void kalman_innovation_terms(InnovationTerms<NX, NZ>& t, const StateVector<NX>& 
   }
   symmetrize(t.S_inv);
   t.valid = all_finite(t.S_inv) && std::isfinite(t.log_norm);
+}
+
+// The innovation part of the terms (eta, S^-1, log-normaliser): all that gating and the
+// likelihood need. Cheap, so it is computed for every component; the gain and posterior
+// covariance follow only for components that gate at least one measurement.
+template <int NX, int NZ>
+void kalman_innovation_terms(InnovationTerms<NX, NZ>& t, const StateVector<NX>& m,
+                             const StateCovariance<NX>& P, const MeasurementMatrix<NZ, NX>& H,
+                             const MeasurementVector<NZ>& mu, const MeasurementCovariance<NZ>& R) {
+  t.valid = false;
+  t.log_norm = 0.0;
+  t.eta.noalias() = H * m;
+  t.eta += mu;
+  const Eigen::Matrix<double, NZ, NX> HP = H * P;
+  MeasurementCovariance<NZ> S = R;
+  S.noalias() += HP * H.transpose();
+  complete_innovation_terms<NX, NZ>(t, S);
 }
 
 template <int NX, int NZ>
@@ -131,6 +140,85 @@ void kalman_gain_terms(UpdateTerms<NX, NZ>& t, const StateCovariance<NX>& P,
   t.P_post.noalias() = I_KH_P * I_KH.transpose();
   t.P_post.noalias() += KR * t.K.transpose();
   symmetrize(t.P_post);
+  t.valid = all_finite(t.K) && all_finite(t.P_post);
+}
+
+// The state axes a measurement matrix reads, when each of its rows is a unit row (one coefficient
+// 1, the others 0) and no two rows read the same axis: a position sensor's H. Then H m, H P H'
+// and P H' are picks of coefficients, and the Joseph update can skip its products with H.
+template <int NZ>
+using MeasurementAxes = Eigen::Matrix<Eigen::Index, NZ, 1>;
+
+template <int NZ, int NX>
+std::optional<MeasurementAxes<NZ>> measurement_axes(const MeasurementMatrix<NZ, NX>& H) {
+  MeasurementAxes<NZ> axes(H.rows());
+  for (Eigen::Index r = 0; r < H.rows(); ++r) {
+    Eigen::Index ones = 0, zeros = 0;
+    for (Eigen::Index c = 0; c < H.cols(); ++c) {
+      if (H(r, c) == 1.0) {
+        ++ones;
+        axes[r] = c;
+      } else if (H(r, c) == 0.0) {
+        ++zeros;
+      }
+    }
+    if (ones != 1 || zeros != H.cols() - 1) return std::nullopt;
+    for (Eigen::Index q = 0; q < r; ++q)
+      if (axes[q] == axes[r]) return std::nullopt;
+  }
+  return axes;
+}
+
+// kalman_innovation_terms for an H that reads the given axes. The same values: H m and H P H' of
+// such an H add exact zeros to the picked coefficients. A general H makes eta non-finite when m
+// is, and S when P is, wherever the non-finite coefficient sits; so do these terms.
+template <int NX, int NZ>
+void kalman_innovation_terms(InnovationTerms<NX, NZ>& t, const StateVector<NX>& m,
+                             const StateCovariance<NX>& P, const MeasurementAxes<NZ>& axes,
+                             const MeasurementVector<NZ>& mu, const MeasurementCovariance<NZ>& R) {
+  t.valid = false;
+  t.log_norm = 0.0;
+  const double m_zero = (m.array() * 0.0).sum();  // 0, or NaN when m is not finite
+  t.eta.resize(axes.size());
+  MeasurementCovariance<NZ> S = R;
+  for (Eigen::Index r = 0; r < axes.size(); ++r) {
+    t.eta[r] = m[axes[r]] + m_zero + mu[r];
+    for (Eigen::Index q = 0; q < axes.size(); ++q) S(r, q) += P(axes[r], axes[q]);
+  }
+  if (!all_finite(P)) S.setConstant(std::numeric_limits<double>::quiet_NaN());
+  complete_innovation_terms<NX, NZ>(t, S);
+}
+
+// The Joseph form (I - K H) P (I - K H)' + K R K' for an H that reads the given axes, for any K
+// (not only the optimal gain), without forming I - K H: with B = (I - K H) P = P - K (H P), it is
+// B - B H' K' + K R K' = B - (B H' - K R) K'. About 80 multiplications for 4/2 where the products
+// with I - K H take 200.
+template <int NX, int NZ>
+StateCovariance<NX> joseph_posterior(const StateCovariance<NX>& P, const GainMatrix<NX, NZ>& K,
+                                     const MeasurementAxes<NZ>& axes, const MeasurementCovariance<NZ>& R) {
+  Eigen::Matrix<double, NZ, NX> HP(axes.size(), P.cols());
+  for (Eigen::Index r = 0; r < axes.size(); ++r) HP.row(r) = P.row(axes[r]);
+  StateCovariance<NX> B = P;
+  B.noalias() -= K * HP;
+  GainMatrix<NX, NZ> C(P.rows(), axes.size());
+  for (Eigen::Index r = 0; r < axes.size(); ++r) C.col(r) = B.col(axes[r]);
+  C.noalias() -= K * R;
+  StateCovariance<NX> out = B;
+  out.noalias() -= C * K.transpose();
+  symmetrize(out);
+  return out;
+}
+
+// kalman_gain_terms for an H that reads the given axes: K = P H' S^-1 picks P's columns, and the
+// Joseph-form posterior is joseph_posterior.
+template <int NX, int NZ>
+void kalman_gain_terms(UpdateTerms<NX, NZ>& t, const StateCovariance<NX>& P, const MeasurementAxes<NZ>& axes,
+                       const MeasurementCovariance<NZ>& R) {
+  if (!t.valid) return;
+  GainMatrix<NX, NZ> PHt(P.rows(), axes.size());
+  for (Eigen::Index r = 0; r < axes.size(); ++r) PHt.col(r) = P.col(axes[r]);
+  t.K.noalias() = PHt * t.S_inv;
+  t.P_post = joseph_posterior<NX, NZ>(P, t.K, axes, R);
   t.valid = all_finite(t.K) && all_finite(t.P_post);
 }
 
