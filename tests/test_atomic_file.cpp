@@ -217,5 +217,26 @@ TEST_F(AtomicFile, OutputChecksRejectFoldersFilesAsFoldersAndDevices) {
   EXPECT_TRUE(S_ISFIFO(info.st_mode));
 }
 
+// The checks find what would only fail when writing: a name longer than the file system allows,
+// and a folder no file can be created in, which access() cannot tell for root (/proc). They
+// probe by creating a file and leave nothing behind.
+TEST_F(AtomicFile, OutputChecksRejectOverlongNamesAndFoldersThatTakeNoFilesAndLeaveNothing) {
+  const std::string long_name(300, 'a');
+  for (const fs::path& path : {dir_ / long_name, dir_ / long_name / "x.csv"}) {
+    try {
+      check_output_file(path);
+      FAIL() << "expected std::runtime_error for " << path;
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find("File name too long"), std::string::npos) << e.what();
+    }
+  }
+  if (fs::is_directory("/proc/self")) {
+    EXPECT_THROW(check_output_file("/proc/self/imfphd-out/x.csv"), std::runtime_error);
+  }
+  EXPECT_NO_THROW(check_output_file(dir_ / "new.csv"));
+  EXPECT_NO_THROW(check_output_file(dir_ / "missing" / "new.csv"));
+  EXPECT_TRUE(entries().empty()) << entries().front();
+}
+
 }  // namespace
 }  // namespace imfphd

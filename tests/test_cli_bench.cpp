@@ -62,5 +62,22 @@ TEST(CliBench, RejectsAnUnknownFilterAndBadTiles) {
   EXPECT_NE(r.err.find("--filters: unknown filter 'nosuch'"), std::string::npos) << r.err;
 }
 
+// The figure's files are named bench.* next to the JSON, so a JSON named like one of them would be
+// written twice: rejected, naming --out, before the benchmark runs.
+TEST(CliBench, AnOutputNamedLikeAFigureFileIsRejectedBeforeTheBenchmark) {
+  const auto dir = testing::scratch_dir("bench-figure-name");
+  for (const char* name : {"bench.svg", "bench.dat"}) {
+    const auto r =
+        testing::run_cli("bench --tiles 1 --scans 2 --min-time 0 --out " + (dir / name).string(), dir);
+    EXPECT_EQ(r.status, 2) << name;
+    EXPECT_NE(r.err.find("--out"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("--no-figure"), std::string::npos) << r.err;
+    EXPECT_TRUE(r.out.empty()) << "rejected before the benchmark: " << r.out;
+  }
+  const auto r = testing::run_cli(
+      "bench --tiles 1 --scans 2 --min-time 0 --no-figure --out " + (dir / "bench.svg").string(), dir);
+  EXPECT_EQ(r.status, 0) << r.err;
+}
+
 }  // namespace
 }  // namespace imfphd

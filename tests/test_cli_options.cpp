@@ -94,6 +94,33 @@ TEST(CliOptions, ListsAreTrimmedAndRejectEmptyOrRepeatedItems) {
   EXPECT_NE(r.out.find("imf-gmphd"), std::string::npos) << r.out;
 }
 
+// Values each option accepts on its own but that cannot go together, and an output folder that
+// is a file, are bad command lines too: status 2, the options named, before any work is done.
+TEST(CliOptions, OptionsThatCannotGoTogetherAreBadCommandLines) {
+  const auto dir = scratch_dir("options-together");
+  ASSERT_EQ(run_cli("simulate --out " + (dir / "sim").string(), dir).status, 0);
+  const std::string files = " --truth " + (dir / "sim" / "truth.csv").string() + " --est " +
+                            (dir / "sim" / "truth.csv").string() + " --out " + (dir / "m.csv").string();
+  write_text(dir / "afile", "mine\n");
+  const std::vector<BadValue> cases = {
+      {"eval" + files + " --p 300", "--c, --p: metrics: c^p exceeds the largest double"},
+      {"eval" + files + " --c 1e-320", "--c, --p: metrics: c^p is below the smallest normal double"},
+      {"run --runs 1 --filters imf-gmphd --p 300 --out " + (dir / "r").string(), "--c, --p: metrics: c^p"},
+      {"run --runs 1 --filters gmphd-nominal --smc-particles 100 --out " + (dir / "r").string(),
+       "--smc-particles: needs smc-phd in --filters"},
+      {"simulate --out " + (dir / "afile").string(), "exists and is not a folder"},
+  };
+  for (const auto& c : cases) {
+    const auto r = run_cli(c.args, dir);
+    EXPECT_EQ(r.status, kUsageError) << c.args << ": " << r.err;
+    EXPECT_NE(r.err.find(c.message), std::string::npos) << c.args << ": " << r.err;
+    EXPECT_TRUE(r.out.empty()) << c.args << ": " << r.out;
+  }
+  EXPECT_FALSE(fs::exists(dir / "m.csv"));
+  EXPECT_FALSE(fs::exists(dir / "r"));
+  EXPECT_EQ(read_text(dir / "afile"), "mine\n");
+}
+
 TEST(CliOptions, UnknownCommandsOptionsAndEmptyPathsAreNamed) {
   const auto dir = scratch_dir("options-commands");
   const std::vector<BadValue> cases = {

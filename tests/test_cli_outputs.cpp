@@ -2,7 +2,9 @@
 // folder without the earlier run's leftovers (and with every file imfphd did not write), notes on
 // stderr only when it is a terminal, and `track` reproducing `run`'s estimates.
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -191,6 +193,78 @@ TEST(CliOutputs, SimulateThenTrackReproducesRunsFirstRunForEveryFilter) {
                 .status,
             0);
   EXPECT_NE(read_text(dir / "run1.csv"), read_text(dir / "smc-phd.csv"));
+}
+
+// Runs `sh -c script` with the binary under test as $IMFPHD and stderr to dir/stderr.txt; the
+// script redirects stdout itself. Returns the exit status.
+int run_shell(const std::string& script, const fs::path& dir) {
+  const std::string command = "IMFPHD='" + testing::cli_path() + "' sh -c \"" + script + "\" </dev/null 2>" +
+                              (dir / "stderr.txt").string();
+  const int raw = std::system(command.c_str());
+  return WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+}
+
+// A result printed on stdout (scenario show, track without --out, fit-noise) that cannot be written
+// whole, to a full disk, past a file size limit or to a closed stdout, is an error with a
+// non-zero status, not a cut file with status 0.
+TEST(CliOutputs, AResultOnStandardOutputThatCannotBeWrittenIsAnError) {
+  const auto dir = scratch_dir("outputs-stdout");
+  ASSERT_EQ(run_cli("simulate --out " + (dir / "sim").string(), dir).status, 0);
+  const std::string track =
+      "\\$IMFPHD track --filter gmphd-nominal --meas " + (dir / "sim" / "meas.csv").string();
+  const std::vector<std::string> commands = {"\\$IMFPHD scenario show paper", track};
+  for (const std::string& command : commands) {
+    if (fs::exists("/dev/full")) {
+      EXPECT_EQ(run_shell(command + " >/dev/full", dir), 1) << command;
+      EXPECT_NE(read_text(dir / "stderr.txt").find("cannot write standard output"), std::string::npos)
+          << read_text(dir / "stderr.txt");
+    }
+    // A 1-block file size limit (the signal it raises ignored, so that the write fails instead).
+    EXPECT_EQ(run_shell("trap '' XFSZ; ulimit -f 1; " + command + " >" + (dir / "cut.txt").string(), dir), 1)
+        << command;
+    EXPECT_NE(read_text(dir / "stderr.txt").find("cannot write standard output"), std::string::npos)
+        << read_text(dir / "stderr.txt");
+    EXPECT_EQ(run_shell(command + " >&-", dir), 1) << command;
+    // Written whole, the same command succeeds.
+    EXPECT_EQ(run_shell(command + " >" + (dir / "whole.txt").string(), dir), 0) << command;
+    EXPECT_GT(fs::file_size(dir / "whole.txt"), fs::file_size(dir / "cut.txt"));
+  }
+}
+
+// A --out folder that could not be created (a name longer than the file system allows) is found
+// before the experiment runs, not after it.
+TEST(CliOutputs, RunRejectsAnOutputFolderItCannotCreateBeforeTheExperiment) {
+  const auto dir = scratch_dir("outputs-run-name");
+  const fs::path scenario = quick_scenario(dir);
+  const auto r = run_cli("run --scenario " + scenario.string() + " --runs 2 --filters imf-gmphd --out " +
+                             (dir / std::string(300, 'a')).string(),
+                         dir);
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("File name too long"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("filesystem error"), std::string::npos) << r.err;
+  EXPECT_TRUE(r.out.empty()) << "failed before the experiment: " << r.out;
+}
+
+// An earlier run listed a file at the path the scenario is now read from; the new run does not
+// write that file, but it must not remove it as the earlier run's leftover either.
+TEST(CliOutputs, ARunNeverRemovesItsOwnScenarioAsALeftover) {
+  const auto dir = scratch_dir("outputs-run-input");
+  const fs::path scenario = quick_scenario(dir);
+  const fs::path out = dir / "out";
+  ASSERT_EQ(run_cli("run --scenario " + scenario.string() +
+                        " --runs 1 --no-figures --filters gmphd-matched,imf-gmphd --out " + out.string(),
+                    dir)
+                .status,
+            0);
+  const fs::path moved = out / "imf-gmphd" / "per_scan.csv";
+  fs::copy_file(scenario, moved, fs::copy_options::overwrite_existing);
+  const auto r = run_cli("run --scenario " + moved.string() +
+                             " --runs 1 --no-figures --filters gmphd-matched --out " + out.string(),
+                         dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  ASSERT_TRUE(fs::exists(moved));
+  EXPECT_EQ(read_text(moved), read_text(scenario));
+  EXPECT_FALSE(fs::exists(out / "first_run" / "imf-gmphd")) << "the other leftovers still go";
 }
 
 }  // namespace

@@ -1,5 +1,8 @@
 #include "cli.hpp"
 
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
 #include <exception>
 #include <iostream>
 #include <string>
@@ -44,6 +47,20 @@ std::string command_error(const CLI::App& app, const std::vector<std::string>& a
   }
 }
 
+// A command's results on standard output (track without --out, scenario show, fit-noise) are
+// flushed here, so that a full disk, a file size limit or a closed stdout is an error and not
+// a silently cut file with status 0.
+int flush_standard_output() {
+  errno = 0;
+  std::cout.flush();
+  if (std::cout && std::fflush(stdout) == 0) return 0;
+  const int error = errno;
+  std::cerr << "imfphd: error: cannot write standard output"
+            << (error != 0 ? " (" + std::string(std::strerror(error)) + ")" : std::string())
+            << "; what it holds is incomplete\n";
+  return 1;
+}
+
 }  // namespace
 
 int run(int argc, char** argv) {
@@ -80,7 +97,8 @@ int run(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     const int status = app.exit(e);
     // CLI::RuntimeError carries a command's own status (130 when interrupted); help and version 0.
-    return status == 0 || e.get_name() == "RuntimeError" ? status : kUsageError;
+    if (status == 0) return flush_standard_output();
+    return e.get_name() == "RuntimeError" ? status : kUsageError;
   } catch (const ParseError& e) {
     std::cerr << "imfphd: error: " << e.what() << '\n';
     return 1;
@@ -88,7 +106,7 @@ int run(int argc, char** argv) {
     std::cerr << "imfphd: error: " << e.what() << '\n';
     return 1;
   }
-  return 0;
+  return flush_standard_output();
 }
 
 }  // namespace imfphd::cli

@@ -140,8 +140,14 @@ void add_bench_command(CLI::App& app) {
     if (!opts->out.empty()) {
       check_output_file(out);
       if (opts->figure)
-        for (const char* name : {"bench.dat", "bench.gp", "bench.png", "bench.svg"})
+        for (const char* name : {"bench.dat", "bench.gp", "bench.png", "bench.svg"}) {
+          if (out.filename() == name)
+            throw CLI::ValidationError("--out",
+                                       "'" + opts->out + "' is the name of one of the figure's files (" +
+                                           "bench.dat, bench.gp, bench.png, bench.svg), written next to " +
+                                           "the JSON; choose another name or pass --no-figure");
           check_output_file(dir / name);
+        }
     }
     const std::vector<TiledBenchRow> rows = run_tiled_benchmark(options);
     print_table(std::cout, rows);

@@ -56,6 +56,7 @@ void add_eval_command(CLI::App& app) {
           ->check(non_empty_path())
           ->excludes(scans);
   cmd->callback([opts, scenario_option] {
+    check_metric_options(opts->c, opts->p);
     std::filesystem::path out = opts->out;
     if (out.empty()) out = std::filesystem::path(opts->est).replace_extension(".metrics.csv");
     check_output_file(out);

@@ -130,6 +130,7 @@ void add_run_command(CLI::App& app) {
     options.threads = opts->threads;
     options.metrics.c = opts->c;
     options.metrics.p = opts->p;
+    check_metric_options(opts->c, opts->p);
     if (particles->count() > 0)
       for (const std::uint64_t rho :
            parse_integer_list("--smc-particles", opts->smc_particles, 1, kMaxSmcParticles))
@@ -138,7 +139,7 @@ void add_run_command(CLI::App& app) {
     if (!options.smc_particles.empty() && !options.filters.empty() &&
         std::find(options.filters.begin(), options.filters.end(), FilterKind::kSmcPhd) ==
             options.filters.end())
-      throw InvalidArgument("--smc-particles needs smc-phd in --filters");
+      throw CLI::ValidationError("--smc-particles", "needs smc-phd in --filters");
 
     // Check every output path now rather than after a long experiment.
     const std::filesystem::path dir(opts->out);
@@ -192,7 +193,8 @@ void add_run_command(CLI::App& app) {
     stage_run_summaries(files, dir, scenario, result, context);
     const std::vector<std::string> previous = previous_run_files(dir);
     files.commit();
-    for (const std::string& failure : remove_stale_run_files(dir, previous, context.files))
+    for (const std::string& failure :
+         remove_stale_run_files(dir, previous, context.files, scenario_file(opts->scenario)))
       std::cerr << "imfphd: warning: cannot remove the earlier run's " << failure << '\n';
 
     print_table(result);

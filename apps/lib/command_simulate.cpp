@@ -41,6 +41,9 @@ void add_simulate_command(CLI::App& app) {
   cmd->callback([opts] {
     const std::filesystem::path dir(opts->out);
     const std::filesystem::path truth = dir / "truth.csv", meas = dir / "meas.csv";
+    std::error_code ec;
+    if (std::filesystem::exists(dir, ec) && !std::filesystem::is_directory(dir, ec))
+      throw CLI::ValidationError("--out", "'" + opts->out + "' exists and is not a folder");
     for (const auto& path : {truth, meas}) {
       check_output_file(path);
       reject_same_file("--out", path, "--scenario", scenario_file(opts->scenario));

@@ -9,6 +9,7 @@
 #include <system_error>
 
 #include "imfphd/core/error.hpp"
+#include "imfphd/metrics/run_metrics.hpp"
 
 namespace imfphd::cli {
 namespace {
@@ -135,6 +136,17 @@ void reject_same_file(const std::string& out_option, const std::filesystem::path
     throw CLI::ValidationError(out_option, in_quotes(out.string()) + " is the same file as " + in_option +
                                                " " + in_quotes(in.string()) +
                                                "; writing it would destroy the input");
+}
+
+void check_metric_options(double c, double p) {
+  MetricParameters params;
+  params.c = c;
+  params.p = p;
+  try {
+    validate(params);
+  } catch (const InvalidArgument& e) {
+    throw CLI::ValidationError("--c, --p", e.what());
+  }
 }
 
 }  // namespace imfphd::cli

@@ -45,6 +45,10 @@ FilterKind parse_filter_option(const std::string& option, const std::string& nam
 // split_list, then every item a filter name (parse_filter_option).
 std::vector<FilterKind> parse_filter_list(const std::string& option, const std::string& text);
 
+// Throws CLI::ValidationError naming --c and --p when the metrics cannot use them (c^p overflows or
+// underflows, say): a bad command line, found before any file is read.
+void check_metric_options(double c, double p);
+
 // "lo..hi" for option help.
 std::string range_text(std::uint64_t lo, std::uint64_t hi);
 

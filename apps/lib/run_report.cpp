@@ -328,7 +328,8 @@ std::vector<std::string> previous_run_files(const std::filesystem::path& dir) {
 
 std::vector<std::string> remove_stale_run_files(const std::filesystem::path& dir,
                                                 const std::vector<std::string>& previous,
-                                                const std::vector<std::string>& current) {
+                                                const std::vector<std::string>& current,
+                                                const std::filesystem::path& input) {
   namespace fs = std::filesystem;
   std::vector<std::string> failed;
   std::vector<fs::path> folders;
@@ -337,6 +338,7 @@ std::vector<std::string> remove_stale_run_files(const std::filesystem::path& dir
     const fs::path path = dir / name;
     std::error_code ec;
     if (!fs::is_regular_file(fs::symlink_status(path, ec))) continue;
+    if (!input.empty() && fs::equivalent(path, input, ec)) continue;
     if (!fs::remove(path, ec) && ec) failed.push_back(path.string() + " (" + ec.message() + ")");
     for (fs::path folder = fs::path(name).parent_path(); !folder.empty(); folder = folder.parent_path())
       if (std::find(folders.begin(), folders.end(), folder) == folders.end()) folders.push_back(folder);

@@ -60,9 +60,11 @@ void stage_run_summaries(StagedFiles& files, const std::filesystem::path& dir, c
 std::vector<std::string> previous_run_files(const std::filesystem::path& dir);
 
 // Removes the files of `previous` that `current` does not list, then the folders that this leaves
-// empty (never `dir` itself). Returns what could not be removed, for a warning.
+// empty (never `dir` itself), but never the file `input` (the run's scenario, which a user may have
+// put where an earlier run wrote). Returns what could not be removed, for a warning.
 std::vector<std::string> remove_stale_run_files(const std::filesystem::path& dir,
                                                 const std::vector<std::string>& previous,
-                                                const std::vector<std::string>& current);
+                                                const std::vector<std::string>& current,
+                                                const std::filesystem::path& input = {});
 
 }  // namespace imfphd::cli

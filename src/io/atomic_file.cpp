@@ -68,7 +68,12 @@ void fsync_directory(const fs::path& path) {
 void check_target(const fs::path& path) {
   if (path.empty() || !path.has_filename()) throw_io_error(path, "path names no file", 0);
   struct stat info {};
-  if (::stat(path.c_str(), &info) != 0) return;
+  if (::stat(path.c_str(), &info) != 0) {
+    // Missing (here or on the way) is fine: the folders get created. Anything else, say a name
+    // longer than the file system allows or a loop of links, would only fail later.
+    if (errno != ENOENT && errno != ENOTDIR) throw_io_error(path, "cannot use the path", errno);
+    return;
+  }
   if (S_ISDIR(info.st_mode)) throw_io_error(path, "it is a directory", 0);
   if (!S_ISREG(info.st_mode)) throw_io_error(path, "it is not a regular file", 0);
 }
@@ -124,7 +129,9 @@ void write_file_atomically(const fs::path& path, std::string_view content) {
 
 void check_output_file(const fs::path& path) {
   check_target(path);
-  // The nearest folder that exists must be a writable folder; the ones below it get created.
+  // The nearest folder that exists must be a folder we can create entries in; the ones below it
+  // get created. access() cannot tell (root passes it even on /proc or a read-only mount), so a
+  // probe file is created there and removed at once.
   fs::path folder = folder_of(path);
   for (;;) {
     struct stat info {};
@@ -132,8 +139,17 @@ void check_output_file(const fs::path& path) {
       if (!S_ISDIR(info.st_mode)) throw_io_error(path, folder.string() + " is not a directory", 0);
       if (::access(folder.c_str(), W_OK | X_OK) != 0)
         throw_io_error(path, "cannot write into " + folder.string(), errno);
+      const fs::path probe = folder / (".imfphd-probe-" + std::to_string(::getpid()));
+      const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
+      if (fd < 0 && errno != EEXIST) throw_io_error(path, "cannot create files in " + folder.string(), errno);
+      if (fd >= 0) {
+        ::close(fd);
+        ::unlink(probe.c_str());
+      }
       return;
     }
+    if (errno != ENOENT && errno != ENOTDIR)
+      throw_io_error(path, "cannot use the folder " + folder.string(), errno);
     if (!folder.has_parent_path() || folder.parent_path() == folder) return;
     folder = folder.parent_path();
   }
