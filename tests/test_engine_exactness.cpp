@@ -243,5 +243,44 @@ TEST(EngineExactness, DynamicSizeEngineMatchesTheFixedSizeOneOnThePaperScenario)
     }
 }
 
+// The position-sensor path (H of unit rows, measurement_axes) against the general products with H,
+// through the whole filter on the paper scenario: the same components to round-off, the same
+// labels, for each update rule and under a transition matrix. from() sets the axes; the general
+// engine has them reset.
+TEST(EngineExactness, PositionSensorPathMatchesTheGeneralProductsWithH) {
+  Scenario s = paper_scenario();
+  const auto sim = simulate_run(s, 11, 0);
+  TrackingModel general = s.model;
+  general.imf.transition = (Matrix(2, 2) << 0.9, 0.1, 0.2, 0.8).finished();
+  for (const TrackingModel& model : {s.model, general})
+    for (GmUpdateRule rule : {GmUpdateRule::kMixture, GmUpdateRule::kImf}) {
+      GmModel<4, 2> picks = GmModel<4, 2>::from(model);
+      ASSERT_TRUE(picks.axes.has_value());
+      GmModel<4, 2> products = picks;
+      products.axes.reset();
+      Engine on_axes(picks, rule), with_H(products, rule);
+      std::size_t compared = 0;
+      for (int k = 1; k <= 100; ++k) {
+        const auto Z = columns(sim.measurements.at(k));
+        for (Engine* e : {&on_axes, &with_H}) {
+          e->predict();
+          e->update(Z);
+          e->reduce();
+        }
+        ASSERT_EQ(on_axes.components().size(), with_H.components().size()) << "scan " << k;
+        for (std::size_t j = 0; j < on_axes.components().size(); ++j) {
+          const auto& x = on_axes.components()[j];
+          const auto& y = with_H.components()[j];
+          ASSERT_NEAR(x.w, y.w, 1e-9 * std::max(1.0, x.w)) << "scan " << k << " component " << j;
+          ASSERT_EQ(x.label, y.label) << "scan " << k << " component " << j;
+          ASSERT_LT((x.m - y.m).norm(), 1e-9 * std::max(1.0, x.m.norm())) << "scan " << k;
+          ASSERT_LT((x.P - y.P).norm(), 1e-9 * std::max(1.0, x.P.norm())) << "scan " << k;
+          ++compared;
+        }
+      }
+      EXPECT_GT(compared, 2000u);
+    }
+}
+
 }  // namespace
 }  // namespace imfphd

@@ -35,7 +35,9 @@ struct GmModel {
   std::vector<SpawnTerm<NX>> spawns;
   std::vector<GmComponent<NX>> births;  // labels are assigned when they enter
   MeasurementMatrix<NZ, NX> H;
-  std::optional<MeasurementAxes<NZ>> axes;  // the axes H reads, when it is a position sensor's
+  // The axes H reads when it is a position sensor's (measurement_axes), set by from(): the update
+  // then picks coefficients instead of multiplying by H. Whoever changes H resets it.
+  std::optional<MeasurementAxes<NZ>> axes;
   double p_D = 1.0;
   std::vector<NoiseTerm<NX, NZ>> noise;  // the filter's noise mixture (L terms)
   double kappa = 0.0;                    // clutter intensity lambda_c / |V|
