@@ -351,6 +351,19 @@ TEST(ScenarioToml, SyntaxErrorReportsTomlPosition) {
   expect_error_at(duplicate, "p_S = 0.9\n", 6, {"p_S"});
 }
 
+// A key defined twice is named as written, quoted or bare, also inside an inline table (toml++ 3.3
+// itself garbled a quoted key: '"rate"' came out as '"rarate" ').
+TEST(ScenarioToml, ARedefinedKeyIsNamedAsWritten) {
+  const std::string quoted = edit("rate = 10", "rate = 10\n\"rate\" = 5.0");
+  expect_error_at(quoted, "\"rate\" = 5.0", 9, {"cannot redefine existing integer \"rate\""});
+  const std::string single = edit("rate = 10", "rate = 10\n'rate' = 5");
+  expect_error_at(single, "'rate' = 5", 9, {"cannot redefine existing integer 'rate'"});
+  const std::string bare = edit("rate = 10", "rate = 10\nrate = 5");
+  expect_error_at(bare, "rate = 5", 7, {"cannot redefine existing integer 'rate'"});
+  const std::string inline_table = edit("rate = 10", "rate = 10\nx = { 'on' = true, 'on' = false }");
+  expect_error_at(inline_table, "false }", 0, {"cannot redefine existing boolean 'on'"});
+}
+
 TEST(ScenarioToml, UnknownKeysAreNamedWithTheirTable) {
   expect_error_at(edit("scans = 50", "scans = 50\ncolour = \"red\""), "colour", 0, {"'colour'", "top level"});
   expect_error_at(edit("p_S = 0.99", "p_S = 0.99\np_s = 0.9"), "p_s", 0, {"'p_s'", "motion"});

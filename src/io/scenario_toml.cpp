@@ -727,6 +727,37 @@ void reject_non_ascii_outside_strings(std::string_view text, const std::string& 
     if (quote) last = c;  // after a string, or a quote inside a token
   }
 }
+// toml++ 3.3 garbles a quoted key in its "cannot redefine existing <type> 'key'" message ('"rate"'
+// came out as '"rarate" '). The error points at the value, so the key is read from the source:
+// the text before that line's last '=' ahead of the column, back to the line's start or the
+// inline table's '{' or ','.
+std::string redefinition_message(std::string_view text, const toml::parse_error& e) {
+  std::string message(e.description());
+  const std::string_view marker = "cannot redefine existing ";
+  const std::size_t at = message.find(marker);
+  const std::size_t quote = at == std::string::npos ? at : message.find('\'', at + marker.size());
+  const auto line_number = static_cast<std::size_t>(e.source().begin.line);
+  const auto column = static_cast<std::size_t>(e.source().begin.column);
+  if (quote == std::string::npos || line_number == 0 || column == 0) return message;
+  std::size_t begin = 0;
+  for (std::size_t n = 1; n < line_number && begin != std::string_view::npos; ++n) {
+    begin = text.find('\n', begin);
+    if (begin != std::string_view::npos) ++begin;
+  }
+  if (begin == std::string_view::npos) return message;
+  const std::string_view line = text.substr(begin, std::min(column - 1, text.size() - begin));
+  const std::size_t equals = line.rfind('=');
+  if (equals == std::string_view::npos) return message;
+  std::string_view key = line.substr(0, equals);
+  if (const std::size_t open = key.find_last_of("{,"); open != std::string_view::npos)
+    key.remove_prefix(open + 1);
+  while (!key.empty() && (key.front() == ' ' || key.front() == '\t')) key.remove_prefix(1);
+  while (!key.empty() && (key.back() == ' ' || key.back() == '\t')) key.remove_suffix(1);
+  if (key.empty()) return message;
+  const bool quoted = key.front() == '"' || key.front() == '\'';  // shown as written
+  return message.substr(0, quote) + (quoted ? std::string(key) : "'" + std::string(key) + "'");
+}
+
 }  // namespace
 
 Scenario parse_scenario_toml(std::string_view text, const std::string& source_name,
@@ -737,7 +768,7 @@ Scenario parse_scenario_toml(std::string_view text, const std::string& source_na
   try {
     document = toml::parse(text, std::string_view(source_name));
   } catch (const toml::parse_error& e) {
-    reader.fail(e.source(), std::string(e.description()));
+    reader.fail(e.source(), redefinition_message(text, e));
   }
   return read_document(reader, document, shape);
 }
