@@ -1,5 +1,8 @@
 # Installs the freshly built library into a scratch prefix, then configures, builds and runs the
-# outside project in examples/consumer against it with find_package(imfphd).
+# outside project in examples/consumer against it with find_package(imfphd): track_paper, then
+# track_own_data on files the installed command line writes (a scenario file and one simulated
+# run) with the noise fitted to tests/data/paper_noise_samples.csv, its estimates scored by
+# `imfphd eval`.
 file(REMOVE_RECURSE ${WORK_DIR})
 execute_process(COMMAND ${CMAKE_COMMAND} --install ${BUILD_DIR} --prefix ${WORK_DIR}/prefix
                 RESULT_VARIABLE rc)
@@ -20,4 +23,49 @@ execute_process(COMMAND ${WORK_DIR}/build/track_paper RESULT_VARIABLE rc OUTPUT_
 message(STATUS "${out}")
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "the consumer failed")
+endif()
+
+# track_own_data: the recorded data of a user, here one simulated run of the paper's world.
+set(cli ${WORK_DIR}/prefix/bin/imfphd)
+set(data ${WORK_DIR}/own_data)
+file(MAKE_DIRECTORY ${data})
+execute_process(COMMAND ${cli} scenario show paper OUTPUT_FILE ${data}/world.toml RESULT_VARIABLE rc)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "imfphd scenario show failed")
+endif()
+execute_process(COMMAND ${cli} simulate --scenario ${data}/world.toml --seed 11 --out ${data}/run
+                RESULT_VARIABLE rc)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "imfphd simulate failed")
+endif()
+execute_process(COMMAND ${WORK_DIR}/build/track_own_data ${data}/world.toml ${data}/run/meas.csv ${data}/est.csv
+                        ${SOURCE_DIR}/tests/data/paper_noise_samples.csv
+                RESULT_VARIABLE rc OUTPUT_VARIABLE out)
+message(STATUS "${out}")
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "track_own_data failed")
+endif()
+if(NOT out MATCHES "noise: 2 components fitted")
+  message(FATAL_ERROR "track_own_data did not fit the two noise components of the samples")
+endif()
+execute_process(COMMAND ${cli} eval --truth ${data}/run/truth.csv --est ${data}/est.csv --scenario ${data}/world.toml
+                RESULT_VARIABLE rc OUTPUT_VARIABLE out)
+message(STATUS "${out}")
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "imfphd eval of track_own_data's estimates failed")
+endif()
+# IMF-GM-PHD on the paper's world scores a mean OSPA of about 5 (c = 20): a wrong noise or a
+# garbled file scores near the cut-off.
+if(NOT out MATCHES "mean OSPA[^0-9]*([0-9.]+)")
+  message(FATAL_ERROR "no mean OSPA in imfphd eval's output")
+endif()
+if(CMAKE_MATCH_1 GREATER_EQUAL 12)
+  message(FATAL_ERROR "track_own_data's estimates score a mean OSPA of ${CMAKE_MATCH_1}")
+endif()
+# A malformed input is named, and the example fails.
+file(WRITE ${data}/bad.csv "k,x,y\n1,2\n")
+execute_process(COMMAND ${WORK_DIR}/build/track_own_data ${data}/world.toml ${data}/bad.csv ${data}/est2.csv
+                RESULT_VARIABLE rc ERROR_VARIABLE err)
+if(rc EQUAL 0 OR NOT err MATCHES "bad.csv:2")
+  message(FATAL_ERROR "track_own_data accepted a malformed measurement file: ${err}")
 endif()
