@@ -303,7 +303,7 @@ TEST(ScenarioToml, RoundTripKeepsAwkwardDoublesExactly) {
   s.model.birth.components[0].mean[1] = 123456789012345680.0;
   s.model.birth.components[0].weight = 5e-324;  // the smallest subnormal
   s.targets[0].initial_state[3] = -0.0;
-  s.model.clutter.rate = 1e22;
+  s.model.clutter.rate = 987654.3210987654;  // within ScenarioFileLimits::kClutterRate
   s.model.reduction.prune_threshold = 1e-5;
   s.model.smc.seed = 9223372036854775807u;  // largest TOML integer
   s.noise_fit.seed = 9223372036854775808u;  // one more: written as a string
@@ -391,12 +391,45 @@ TEST(ScenarioToml, NegativeAndOversizedCountsAreRejected) {
   expect_error_at(kBase + "[reduction]\nmax_components = -3\n", "-3", 0,
                   {"reduction.max_components", ">= 1"});
   expect_error_at(kBase + "[smc]\nbirth_particles_per_component = -1\n", "-1\n", 0,
-                  {"smc.birth_particles_per_component", ">= 0"});
+                  {"smc.birth_particles_per_component", "0..1000000"});
   expect_error_at(kBase + "[noise_fit]\nseed = -5\n", "-5", 0, {"noise_fit.seed"});
   expect_error_at(kBase + "[noise_fit]\nseed = \"18446744073709551616\"\n", "\"1844", 0, {"noise_fit.seed"});
-  expect_error_at(edit("scans = 50", "scans = 0"), "scans = 0", 8, {"scans", "1..2^31-1"});
+  expect_error_at(edit("scans = 50", "scans = 0"), "scans = 0", 8, {"scans", "1..1000000"});
   expect_error_at(edit("scans = 50", "scans = 5000000000"), "5000000000", 0, {"scans"});
   expect_error_at(edit("id = 2", "id = -2"), "-2", 0, {"target[2].id"});
+}
+
+// Counts that would fail for want of memory (std::bad_alloc, with no place named) or run for hours
+// are errors at their own line and column. Each limit itself is accepted.
+TEST(ScenarioToml, CountsBeyondTheFileLimitsAreRejectedWhereTheyStand) {
+  using Limits = ScenarioFileLimits;
+  expect_error_at(edit("scans = 50", "scans = 1000001"), "1000001", 0, {"scans", "1..1000000"});
+  expect_error_at(edit("rate = 10", "rate = 1e12"), "1e12", 0, {"clutter.rate", "at most 1000000"});
+  expect_error_at(kBase + "[noise_fit]\nsamples = 100000000000\n", "100000000000", 0,
+                  {"noise_fit.samples", "1..10000000"});
+  expect_error_at(kBase + "[noise_fit]\nmax_components = 100000\n", "100000", 0,
+                  {"noise_fit.max_components", "1..64"});
+  expect_error_at(kBase + "[noise_fit]\ncomponents = 65\n", "65", 0, {"noise_fit.components", "1..64"});
+  expect_error_at(kBase + "[smc]\nparticles_per_target = 1000000000000\n", "1000000000000", 0,
+                  {"smc.particles_per_target", "1..1000000"});
+  expect_error_at(kBase + "[smc]\nbirth_particles_per_component = 1000001\n", "1000001", 0,
+                  {"smc.birth_particles_per_component", "0..1000000"});
+  expect_error_at(kBase + "[smc]\nmax_particles = 10000001\n", "10000001", 0,
+                  {"smc.max_particles", "1..10000000"});
+
+  const Scenario at_limits = parse_scenario_toml(
+      edit("scans = 50", "scans = 1000000") + "[noise_fit]\nsamples = 10000000\nmax_components = 64\n" +
+          "[smc]\nparticles_per_target = 1000000\nbirth_particles_per_component = 1000000\n" +
+          "max_particles = 10000000\n",
+      "limits.toml");
+  EXPECT_EQ(at_limits.scans, Limits::kScans);
+  EXPECT_EQ(at_limits.noise_fit.samples, static_cast<std::size_t>(Limits::kNoiseSamples));
+  EXPECT_EQ(at_limits.noise_fit.max_components, static_cast<std::size_t>(Limits::kNoiseComponents));
+  EXPECT_EQ(at_limits.model.smc.particles_per_target, static_cast<std::size_t>(Limits::kParticlesPerTarget));
+  EXPECT_EQ(at_limits.model.smc.birth_particles_per_component,
+            static_cast<std::size_t>(Limits::kBirthParticles));
+  EXPECT_EQ(at_limits.model.smc.max_particles, static_cast<std::size_t>(Limits::kParticles));
+  EXPECT_EQ(parse_scenario_toml(edit("rate = 10", "rate = 1e6"), "rate.toml").model.clutter.rate, 1e6);
 }
 
 TEST(ScenarioToml, ProbabilitiesOutsideTheirRangeAreRejected) {

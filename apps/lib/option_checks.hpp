@@ -10,16 +10,19 @@
 #include <vector>
 
 #include "imfphd/filters/filter_kind.hpp"
+#include "imfphd/io/scenario_toml.hpp"
 
 namespace imfphd::cli {
 
 // Upper bounds of the counts, stated in each option's help.
 inline constexpr std::uint64_t kMaxRuns = 100'000;
 inline constexpr std::uint64_t kMaxThreads = 1'024;
-inline constexpr std::uint64_t kMaxSmcParticles = 1'000'000;  // per expected target
+// The particle, component and scan counts are those a scenario file may give (ScenarioFileLimits).
+inline constexpr std::uint64_t kMaxSmcParticles =
+    ScenarioFileLimits::kParticlesPerTarget;  // per expected target
 inline constexpr std::uint64_t kMaxTiles = 10'000;
-inline constexpr std::uint64_t kMaxComponents = 64;
-inline constexpr std::uint64_t kMaxScans = 1'000'000;
+inline constexpr std::uint64_t kMaxComponents = ScenarioFileLimits::kNoiseComponents;
+inline constexpr std::uint64_t kMaxScans = ScenarioFileLimits::kScans;
 inline constexpr std::uint64_t kMaxUint64 = std::numeric_limits<std::uint64_t>::max();
 
 // A decimal integer in lo..hi: digits only (no sign, space, fraction or base prefix).

@@ -128,6 +128,15 @@ class Reader {
     return static_cast<std::size_t>(v);
   }
 
+  // A count in minimum..maximum (one of ScenarioFileLimits).
+  std::size_t count_in(const toml::node& node, const std::string& name, std::int64_t minimum,
+                       std::int64_t maximum) const {
+    const std::int64_t v = integer(node, name);
+    if (v < minimum || v > maximum)
+      fail(node, name + " must be in " + str(minimum) + ".." + str(maximum) + ", got " + str(v));
+    return static_cast<std::size_t>(v);
+  }
+
   // TOML integers stop at 2^63 - 1, so larger seeds are written as decimal strings.
   std::uint64_t seed(const toml::node& node, const std::string& name) const {
     if (const auto* s = node.as_string()) {
@@ -367,7 +376,13 @@ bool boxes_overlap(const Box& a, const Box& b) {
 
 void read_clutter(const Reader& r, const Table& t, ClutterModel& clutter, Eigen::Index nz) {
   t.allow_only({"rate", "region"});
-  if (const auto* rate = t.find("rate")) clutter.rate = r.non_negative(*rate, t.key_name("rate"));
+  if (const auto* rate = t.find("rate")) {
+    clutter.rate = r.non_negative(*rate, t.key_name("rate"));
+    if (clutter.rate > ScenarioFileLimits::kClutterRate)
+      r.fail(*rate, t.key_name("rate") + " must be at most " +
+                        std::to_string(static_cast<long long>(ScenarioFileLimits::kClutterRate)) +
+                        " clutter points per scan, got " + format_double(clutter.rate));
+  }
   const toml::node& region = t.required("region");
   std::vector<Table> boxes;
   if (region.is_table())
@@ -436,20 +451,25 @@ void read_imf(const Reader& r, const Table& t, ImfParameters& p, std::size_t L) 
 void read_smc(const Reader& r, const Table& t, SmcParameters& p) {
   t.allow_only({"particles_per_target", "birth_particles_per_component", "max_particles", "seed"});
   if (const auto* n = t.find("particles_per_target"))
-    p.particles_per_target = r.count(*n, t.key_name("particles_per_target"), 1);
+    p.particles_per_target =
+        r.count_in(*n, t.key_name("particles_per_target"), 1, ScenarioFileLimits::kParticlesPerTarget);
   if (const auto* n = t.find("birth_particles_per_component"))
-    p.birth_particles_per_component = r.count(*n, t.key_name("birth_particles_per_component"), 0);
-  if (const auto* n = t.find("max_particles")) p.max_particles = r.count(*n, t.key_name("max_particles"), 1);
+    p.birth_particles_per_component =
+        r.count_in(*n, t.key_name("birth_particles_per_component"), 0, ScenarioFileLimits::kBirthParticles);
+  if (const auto* n = t.find("max_particles"))
+    p.max_particles = r.count_in(*n, t.key_name("max_particles"), 1, ScenarioFileLimits::kParticles);
   if (const auto* n = t.find("seed")) p.seed = r.seed(*n, t.key_name("seed"));
 }
 
 void read_noise_fit(const Reader& r, const Table& t, NoiseFitConfig& c, Eigen::Index nz) {
   t.allow_only({"oracle", "samples", "components", "max_components", "zero_mean", "seed"});
   if (const auto* n = t.find("oracle")) c.oracle = r.boolean(*n, t.key_name("oracle"));
-  if (const auto* n = t.find("samples")) c.samples = r.count(*n, t.key_name("samples"), 1);
-  if (const auto* n = t.find("components")) c.components = r.count(*n, t.key_name("components"), 1);
+  if (const auto* n = t.find("samples"))
+    c.samples = r.count_in(*n, t.key_name("samples"), 1, ScenarioFileLimits::kNoiseSamples);
+  if (const auto* n = t.find("components"))
+    c.components = r.count_in(*n, t.key_name("components"), 1, ScenarioFileLimits::kNoiseComponents);
   if (const auto* n = t.find("max_components"))
-    c.max_components = r.count(*n, t.key_name("max_components"), 1);
+    c.max_components = r.count_in(*n, t.key_name("max_components"), 1, ScenarioFileLimits::kNoiseComponents);
   if (const auto* n = t.find("zero_mean")) c.zero_mean = r.boolean(*n, t.key_name("zero_mean"));
   if (const auto* n = t.find("seed")) c.seed = r.seed(*n, t.key_name("seed"));
   // A fixed L needs L (nz + 1) samples (mixture_fit.hpp); under BIC the fit tries only the L they support.
@@ -485,7 +505,9 @@ Scenario read_document(const Reader& r, const toml::table& document, const Scena
   Scenario s;
   s.name = r.string(top.required("name"), "name");
   if (s.name.empty()) r.fail(top.required("name"), "name must not be empty");
-  if (const auto* n = top.find("scans")) s.scans = r.int_in(*n, "scans", 1, INT_MAX, "1..2^31-1");
+  if (const auto* n = top.find("scans"))
+    s.scans = r.int_in(*n, "scans", 1, ScenarioFileLimits::kScans,
+                       "1.." + std::to_string(ScenarioFileLimits::kScans));
 
   // Dimensions come from motion.F (state) and measurement.H (measurement); all else is checked against them.
   TrackingModel& model = s.model;
