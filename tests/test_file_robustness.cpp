@@ -64,6 +64,11 @@ TEST(FileRobustness, SamplesReadWithOrWithoutHeaderBomAndCrlf) {
   const Matrix one = samples("r\n-0.5\n");
   ASSERT_EQ(one.cols(), 1);
   EXPECT_EQ(one(0, 0), -0.5);
+  // Names that begin with a sign, a point or a letter are a header; so are nan- and inf-free words.
+  EXPECT_EQ(samples("-x,.y\n1,2\n").rows(), 1);
+  EXPECT_EQ(samples("dx [m],dy [m]\n1,2\n").rows(), 1);
+  EXPECT_EQ(samples("index,information\n1,2\n").rows(), 1);
+  EXPECT_EQ(samples(" 1 , 2\n3,4\n").rows(), 2);  // spaced numbers are a sample
 }
 
 TEST(FileRobustness, MalformedSamplesNameLineAndColumn) {
@@ -83,6 +88,14 @@ TEST(FileRobustness, MalformedSamplesNameLineAndColumn) {
       {"1,2\n-1e400,2\n", 2, 1, "out of the range of double"},
       // Only the first row may be a header: a second non-numeric row is an error.
       {"x,y\nx,y\n", 2, 1, "not a number"},
+      // A first row that holds a number is a sample, not a header: its bad field is an error
+      // (these were taken for a header, and the sample dropped without a word).
+      {"1,2x\n3,4\n", 1, 3, "not a number"},
+      {"1e400,2\n3,4\n", 1, 1, "out of the range of double"},
+      {"0x10,2\n3,4\n", 1, 1, "not a number"},
+      {"x,-.5\n3,4\n", 1, 1, "not a number"},
+      {"NaN,2\n3,4\n", 1, 1, "NaN or infinity"},
+      {"-Inf,2\n3,4\n", 1, 1, "NaN or infinity"},
   };
   for (const auto& c : cases) {
     const ParseError e = parse_error_of([&] { samples(c.text); });

@@ -1,6 +1,6 @@
 #include "imfphd/io/samples_csv.hpp"
 
-#include <charconv>
+#include <algorithm>
 #include <string>
 #include <vector>
 
@@ -8,11 +8,21 @@
 
 namespace imfphd {
 namespace {
-bool looks_numeric(const std::string& text) {
-  double value = 0.0;
-  const char* first = text.data() + (text.size() > 1 && text.front() == '+' ? 1 : 0);
-  const auto [end, ec] = std::from_chars(first, text.data() + text.size(), value);
-  return ec == std::errc() && end == text.data() + text.size();
+// Whether a field was meant as a number: a digit, or a point and a digit, after an optional
+// sign, or nan or inf written whole (which the reader then rejects), spaces around it aside. A
+// first line is a header only when none of its fields is: a sample with a typo ("1,2x"), an
+// overflow ("1e400") or a hex value ("0x10") is then an error at its cell, where taking the line
+// for a header dropped the sample without a word.
+bool meant_as_number(std::string text) {
+  const auto space = [](char c) { return c == ' ' || c == '\t'; };
+  while (!text.empty() && space(text.back())) text.pop_back();
+  text.erase(0, std::min(text.size(), text.find_first_not_of(" \t")));
+  std::size_t i = text.size() > 1 && (text.front() == '+' || text.front() == '-') ? 1 : 0;
+  const auto digit = [&](std::size_t at) { return at < text.size() && text[at] >= '0' && text[at] <= '9'; };
+  if (digit(i) || (i < text.size() && text[i] == '.' && digit(i + 1))) return true;
+  std::string rest = text.substr(i);
+  for (char& c : rest) c = static_cast<char>(c >= 'A' && c <= 'Z' ? c - 'A' + 'a' : c);
+  return rest == "nan" || rest == "inf" || rest == "infinity" || rest.starts_with("nan(");
 }
 }  // namespace
 
@@ -28,8 +38,8 @@ Matrix read_samples_csv(std::istream& in, const std::string& source) {
     if (first) {
       first = false;
       d = row.size();
-      bool header = false;
-      for (const auto& f : row.fields) header = header || !looks_numeric(f);
+      bool header = true;
+      for (const auto& f : row.fields) header = header && !meant_as_number(f);
       names = header ? row.fields : std::vector<std::string>(d, "sample");
       if (header) continue;
     }

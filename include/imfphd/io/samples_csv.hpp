@@ -1,6 +1,8 @@
 #pragma once
 // Noise samples for mixture fitting: CSV with one column per measurement axis and one row per
-// sample. A header line (any non-numeric first row) is optional.
+// sample. A header line is optional: a first line none of whose fields was meant as a number (a
+// digit, or a point and a digit, after an optional sign; nan or inf); a first line that holds a
+// number is a sample, and a bad field in it is an error at its cell.
 #include <filesystem>
 #include <istream>
 #include <string>
