@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 
 #include "imfphd/core/error.hpp"
 #include "imfphd/sim/simulate.hpp"
@@ -150,8 +151,14 @@ TEST(PaperScenario, NoiseModesAreSharedByBothCoordinates) {
     const auto sim = simulate_run(s, 1, static_cast<std::uint64_t>(run));
     for (int k = 1; k <= s.scans; ++k)
       for (Eigen::Index i = 0; i < sim.measurements.at(k).cols(); ++i) {
-        const Vector r = sim.measurements.at(k).col(i) -
-                         s.model.measurement.H * sim.truth.at(k)[static_cast<std::size_t>(i)].x;
+        // The scan's measurements come in a random order: each is paired with the nearest target
+        // (the paper's targets lie far apart next to the noise).
+        const Vector z = sim.measurements.at(k).col(i);
+        Vector r = z - s.model.measurement.H * sim.truth.at(k).front().x;
+        for (const auto& target : sim.truth.at(k)) {
+          const Vector d = z - s.model.measurement.H * target.x;
+          if (d.squaredNorm() < r.squaredNorm()) r = d;
+        }
         const bool sx = std::abs(r[0]) < 0.5, sy = std::abs(r[1]) < 0.5;
         small += sx;
         both_small += sx && sy;
@@ -159,6 +166,36 @@ TEST(PaperScenario, NoiseModesAreSharedByBothCoordinates) {
   }
   // Joint mode: a small x-noise (inlier) almost always comes with a small y-noise.
   EXPECT_GT(both_small, 0.95 * small);
+}
+
+// The rows of a scan do not give the detections away: they come in a random order.
+TEST(PaperScenario, MeasurementsOfAScanComeInARandomOrderOfTheSameDraws) {
+  Scenario s = paper_scenario();
+  s.model.clutter.rate = 20.0;
+  s.model.measurement.p_D = 1.0;
+  const auto sim = simulate_run(s, 3, 0);
+  int detections_first = 0, scans = 0;
+  for (int k = 1; k <= s.scans; ++k) {
+    const auto& Z = sim.measurements.at(k);
+    const auto& live = sim.truth.at(k);
+    if (live.empty() || Z.cols() <= static_cast<Eigen::Index>(live.size())) continue;
+    ++scans;
+    // Were the rows in drawing order, the first |live| would be the detections, each within four
+    // sigmas of the wider noise mode (10) of its target.
+    bool first_are_detections = true;
+    for (std::size_t i = 0; i < live.size(); ++i) {
+      double nearest = std::numeric_limits<double>::infinity();
+      for (const auto& target : live)
+        nearest = std::min(nearest,
+                           (Z.col(static_cast<Eigen::Index>(i)) - s.model.measurement.H * target.x).norm());
+      first_are_detections = first_are_detections && nearest < 40.0;
+    }
+    detections_first += first_are_detections;
+  }
+  ASSERT_GT(scans, 50);
+  // 20 clutter points on 200 x 200 against 2-4 targets: shuffled, the first rows all lie that near
+  // a target in well under half of the scans.
+  EXPECT_LT(detections_first, scans / 2);
 }
 
 TEST(Tiling, CopiesTargetsBirthsAndClutterAcrossANearSquareGrid) {

@@ -44,6 +44,11 @@ MeasurementHistory generate_measurements(const Scenario& scenario, const Truth& 
     for (double v : clutter.region.relative_volumes()) box_cumulative.push_back(volume += v);
   }
 
+  // The order of a scan's measurements is drawn from a stream of its own, seeded from a copy of
+  // rng, so the measurements are the same draws whatever the order: shuffled, a file does not
+  // tell which rows are detections (they would all come first, in target order).
+  Rng order(mix_seed(Rng(rng)() ^ 0x6d6561732d6f7264ULL));
+
   MeasurementHistory history;
   history.scans.reserve(truth.scans.size());
   for (const auto& live : truth.scans) {
@@ -68,6 +73,10 @@ MeasurementHistory generate_measurements(const Scenario& scenario, const Truth& 
       }
       Z.push_back(z);
     }
+    // Fisher-Yates, written out: std::shuffle's draws differ between standard libraries.
+    for (std::size_t i = Z.size(); i > 1; --i)
+      std::swap(Z[i - 1],
+                Z[std::min(static_cast<std::size_t>(uniform01(order) * static_cast<double>(i)), i - 1)]);
     MeasurementSet scan(nz, static_cast<Eigen::Index>(Z.size()));
     for (std::size_t j = 0; j < Z.size(); ++j) scan.col(static_cast<Eigen::Index>(j)) = Z[j];
     history.scans.push_back(std::move(scan));

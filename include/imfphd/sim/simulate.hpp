@@ -13,7 +13,8 @@ namespace imfphd {
 Truth generate_truth(const Scenario& scenario);
 
 // One scan's measurements per live target (detected with p_D, noise from the true mixture,
-// one mode per measurement) followed by Poisson clutter uniform on the clutter region.
+// one mode per measurement) and Poisson clutter uniform on the clutter region, in a random
+// order (drawn from a stream seeded from rng, so the values do not depend on it).
 MeasurementHistory generate_measurements(const Scenario& scenario, const Truth& truth, Rng& rng);
 
 // A whole simulated run with the generator seeded from derive_seed(master_seed, run).
