@@ -375,6 +375,31 @@ TEST(MixtureFit, ScaleMixtureAboutOneCentreIsFoundForEverySeedOfTheSamples) {
   }
 }
 
+// Regression: a zero-mean fit of two components to a narrow core (0.01) beside shifted and wide
+// parts, whose second moment (about 11) the wide parts dominate. Every k-means++ restart and the
+// co-centred start at 1/10 to 10 times that spread ended at a local optimum without the core
+// (weights 0.87 and 0.13, 3,570 nats below the optimum on the verifier's 20,000 samples); the
+// second ladder, 1/1000 to 1 times the spread, starts near the core.
+TEST(MixtureFit, ZeroMeanFitFindsANarrowCoreUnderAWideSpread) {
+  const Matrix I = Matrix::Identity(3, 3);
+  const GaussianMixture noise{{{0.4, Vector::Zero(3), 0.01 * I},
+                               {0.3, Vector{{1.0, 0.0, 0.0}}, I},
+                               {0.2, Vector{{0.0, 0.0, 3.0}}, 0.1 * I},
+                               {0.1, Vector::Zero(3), 100.0 * I}}};
+  MixtureFitOptions options = with_components(2);
+  options.zero_mean = true;
+  for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+    const MixtureFit fit = fit_mixture(draw(noise, 20000, seed), options);
+    ASSERT_EQ(fit.mixture.size(), 2u);
+    const auto& core =
+        fit.mixture.components[1].covariance.trace() < fit.mixture.components[0].covariance.trace()
+            ? fit.mixture.components[1]
+            : fit.mixture.components[0];
+    EXPECT_NEAR(core.weight, 0.4, 0.03) << "samples seed " << seed;
+    EXPECT_LT(core.covariance.trace(), 0.05) << "samples seed " << seed;
+  }
+}
+
 TEST(MixtureFit, ErrorMessagesNameTheProblem) {
   Matrix samples = draw(paper_noise(), 100, 1);
   samples(17, 1) = std::numeric_limits<double>::quiet_NaN();

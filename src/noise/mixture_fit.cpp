@@ -246,18 +246,19 @@ Run start_run(const FitData& data, std::size_t L, Rng& rng) {
   return run;
 }
 
-// The co-centred start: every component at the samples' mean (0 under zero_mean) with equal
-// weights and the overall spread scaled by factors from 1/10 to 10. Measurement noise is often
-// a scale mixture (a narrow core and wide glint or outliers about one centre), where k-means++
-// splits the samples by position and EM can stay in that split from every restart; from here it
-// separates the components by spread.
-Run start_co_centred(const FitData& data, std::size_t L) {
+// A co-centred start: every component at the samples' mean (0 under zero_mean) with equal
+// weights and the overall spread scaled by factors from 10^low to 10^high. Measurement noise is
+// often a scale mixture (a narrow core and wide glint or outliers about one centre), where
+// k-means++ splits the samples by position and EM can stay in that split from every restart; from
+// here it separates the components by spread.
+Run start_co_centred(const FitData& data, std::size_t L, double low, double high) {
   Run run;
   resize(run.params, L);
   const Vector centre =
       data.zero_mean ? Vector(Vector::Zero(data.d)) : Vector(data.X.colwise().mean().transpose());
   for (std::size_t l = 0; l < L; ++l) {
-    const double exponent = L == 1 ? 0.0 : -1.0 + 2.0 * static_cast<double>(l) / static_cast<double>(L - 1);
+    const double exponent =
+        L == 1 ? 0.0 : low + (high - low) * static_cast<double>(l) / static_cast<double>(L - 1);
     run.params.delta[l] = 1.0 / static_cast<double>(L);
     run.params.mu[l] = centre;
     set_covariance(run.params, l, Matrix(data.spread * std::pow(10.0, exponent)), data.floor);
@@ -406,11 +407,16 @@ MixtureFit fit_mixture(const Matrix& samples, const MixtureFitOptions& options) 
       advance(data, run, screening, options.tolerance);
       if (r == 0 || run.log_likelihood > winner.log_likelihood) winner = std::move(run);
     }
-    if (L > 1) {
-      Run run = start_co_centred(data, L);
-      advance(data, run, screening, options.tolerance);
-      if (run.log_likelihood > winner.log_likelihood) winner = std::move(run);
-    }
+    // Two ladders of spreads: 1/10 to 10 times the overall spread, and 1/1000 to 1 times, for a
+    // core far narrower than a spread its outliers dominate (0.01 against about 30 in the paper's
+    // noise; 0.01 against 11 in a zero-mean fit where the first ladder's EM stayed 3,570 nats
+    // below the second's).
+    if (L > 1)
+      for (const auto& [low, high] : {std::pair{-1.0, 1.0}, std::pair{-3.0, 0.0}}) {
+        Run run = start_co_centred(data, L, low, high);
+        advance(data, run, screening, options.tolerance);
+        if (run.log_likelihood > winner.log_likelihood) winner = std::move(run);
+      }
     advance(data, winner, options.max_iterations, options.tolerance);
     const auto p =
         mixture_parameter_count(winner.params.size(), static_cast<std::size_t>(data.d), options.zero_mean);

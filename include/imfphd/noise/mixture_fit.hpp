@@ -1,6 +1,6 @@
 #pragma once
 // Fitting the measurement-noise Gaussian mixture p(r) = sum delta_l N(mu_l, R_l) to noise samples
-// by EM (ALGORITHMS.md section 6): k-means++ restarts and one co-centred start (components about one
+// by EM (ALGORITHMS.md section 6): k-means++ restarts and two co-centred starts (components about one
 // centre, different spreads), a covariance floor, optional zero means, and the number of components L
 // chosen by BIC when it is not given.
 #include <cstddef>
@@ -19,7 +19,7 @@ struct MixtureFitOptions {
   std::size_t max_components = 4;         // L_max for BIC
   bool zero_mean = false;                 // fix every mu_l = 0 (M-step: R_l = sum r x x' / sum r)
   std::uint64_t seed = 1;                 // k-means++ draws; restart i of L uses derive_seed(seed, ...)
-  std::size_t restarts = 5;               // k-means++ EM runs per L (and one co-centred run for L > 1)
+  std::size_t restarts = 5;               // k-means++ EM runs per L (and two co-centred runs for L > 1)
   std::size_t max_iterations = 500;       // M-steps per run
   // Converged when |logL_t - logL_{t-1}| <= tolerance * max(1, |logL_t|).
   double tolerance = 1e-8;
