@@ -43,10 +43,21 @@ inline std::size_t chunk_begin(std::size_t n, std::size_t chunks, std::size_t c)
   return n / chunks * c + std::min(c, n % chunks);
 }
 
+// The threads a parallel step can use: the machine's hardware threads (no cap when it does not
+// say). A step ends when every one of its threads has, so a thread the machine has no core for
+// holds the others until it is scheduled: on 2 cores, 3 threads made a 7-tile scan 3.5 times
+// slower than 1. The output does not depend on the thread count, so the cap changes nothing else.
+inline std::size_t usable_threads(std::size_t threads) {
+  static const std::size_t hardware = std::thread::hardware_concurrency();
+  return hardware > 0 ? std::min(threads, hardware) : threads;
+}
+
 // Calls f(chunk, begin, end) once for every chunk of the plan; the calling thread is one of the
-// workers. The first exception a chunk throws is rethrown here once every thread has stopped.
+// workers (at most usable_threads(plan.threads) of them; the chunks are as planned whatever their
+// number). The first exception a chunk throws is rethrown here once every thread has stopped.
 template <class F>
 void parallel_chunks(std::size_t n, ChunkPlan plan, F&& f) {
+  plan.threads = usable_threads(plan.threads);
   if (plan.chunks <= 1 || plan.threads <= 1) {
     for (std::size_t c = 0; c < std::max<std::size_t>(plan.chunks, 1); ++c)
       f(c, chunk_begin(n, std::max<std::size_t>(plan.chunks, 1), c),
