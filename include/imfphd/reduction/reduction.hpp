@@ -273,10 +273,13 @@ class MixtureReducer {
     // The grid needs the positions only, so it is built beside the weight sort.
     rank_by_weight(in, in.size(), threads, nullptr, [&] { build_grid(in, axis0, axis1); });
     index(in, axis0, axis1, threads);
-    const bool shared = chunk_plan(in.size(), threads, kMinPerChunk).threads > 1;
+    // By the threads the machine can run (parallel_chunks uses no more): on one core the passes
+    // would run one after the other, where the head loop is faster below serial_passes_from_.
+    const std::size_t usable = usable_threads(threads);
+    const bool shared = chunk_plan(in.size(), usable, kMinPerChunk).threads > 1;
     if (in.size() >= (shared ? parallel_merge_from_ : serial_passes_from_) &&
-        list_admitted(in.size(), U, axis0, axis1, threads))
-      merge_in_passes(in, out, threads);  // sets merged_count_
+        list_admitted(in.size(), U, axis0, axis1, usable))
+      merge_in_passes(in, out, usable);  // sets merged_count_
     else {
       merge_by_heads(in, U, axis0, axis1, out);
       merged_count_ = out.size();
