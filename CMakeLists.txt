@@ -55,6 +55,8 @@ if(IMFPHD_BUILD_APPS)
   add_executable(imfphd_app apps/main.cpp)
   set_target_properties(imfphd_app PROPERTIES OUTPUT_NAME imfphd)
   target_link_libraries(imfphd_app PRIVATE imfphd_cli imfphd_warnings)
+  # A shared libimfphd is found next to the installed command, wherever the prefix is moved.
+  set_target_properties(imfphd_app PROPERTIES INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
   install(TARGETS imfphd_app RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endif()
 

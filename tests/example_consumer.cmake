@@ -56,7 +56,7 @@ if(NOT rc EQUAL 0)
 endif()
 # IMF-GM-PHD on the paper's world scores a mean OSPA of about 5 (c = 20): a wrong noise or a
 # garbled file scores near the cut-off.
-if(NOT out MATCHES "mean OSPA[^0-9]*([0-9.]+)")
+if(NOT out MATCHES "mean OSPA +([0-9]+(\\.[0-9]+)?) ")  # a nan does not match
   message(FATAL_ERROR "no mean OSPA in imfphd eval's output")
 endif()
 if(CMAKE_MATCH_1 GREATER_EQUAL 12)

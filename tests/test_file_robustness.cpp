@@ -91,6 +91,7 @@ TEST(FileRobustness, MalformedSamplesNameLineAndColumn) {
       // A first row that holds a number is a sample, not a header: its bad field is an error
       // (these were taken for a header, and the sample dropped without a word).
       {"1,2x\n3,4\n", 1, 3, "not a number"},
+      {"1st,2nd\n3,4\n", 1, 1, "read as a sample, not a header"},
       {"1e400,2\n3,4\n", 1, 1, "out of the range of double"},
       {"0x10,2\n3,4\n", 1, 1, "not a number"},
       {"x,-.5\n3,4\n", 1, 1, "not a number"},

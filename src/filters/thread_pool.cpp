@@ -2,6 +2,10 @@
 
 #include <chrono>
 
+#if defined(__linux__)
+#include <sched.h>
+#endif
+
 namespace imfphd {
 namespace {
 
@@ -33,6 +37,21 @@ bool poll(Done&& done) {
 }
 
 }  // namespace
+
+std::size_t hardware_threads() {
+  static const std::size_t count = [] {
+#if defined(__linux__)
+    cpu_set_t allowed;
+    CPU_ZERO(&allowed);
+    if (sched_getaffinity(0, sizeof(allowed), &allowed) == 0) {
+      const int n = CPU_COUNT(&allowed);
+      if (n > 0) return static_cast<std::size_t>(n);
+    }
+#endif
+    return static_cast<std::size_t>(std::thread::hardware_concurrency());
+  }();
+  return count;
+}
 
 ThreadPool& ThreadPool::shared() {
   static ThreadPool pool;

@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "imfphd/core/error.hpp"
 #include "imfphd/io/csv.hpp"
 
 namespace imfphd {
@@ -33,6 +34,7 @@ Matrix read_samples_csv(std::istream& in, const std::string& source) {
   std::size_t d = 0;
   std::size_t rows = 0;
   bool first = true;
+  bool header_seen = false;
   std::vector<std::string> names;  // the header's column names, or "sample" for each
   while (reader.next(row)) {
     if (first) {
@@ -41,12 +43,21 @@ Matrix read_samples_csv(std::istream& in, const std::string& source) {
       bool header = true;
       for (const auto& f : row.fields) header = header && !meant_as_number(f);
       names = header ? row.fields : std::vector<std::string>(d, "sample");
+      header_seen = header;
       if (header) continue;
     }
     if (row.size() != d)
       reader.fail(row, std::min(row.size(), d),
                   "expected " + std::to_string(d) + " fields, found " + std::to_string(row.size()));
-    for (std::size_t i = 0; i < d; ++i) values.push_back(reader.to_double(row, i, names[i]));
+    try {
+      for (std::size_t i = 0; i < d; ++i) values.push_back(reader.to_double(row, i, names[i]));
+    } catch (const ParseError& e) {
+      if (rows > 0 || header_seen) throw;
+      throw ParseError(e.where(),
+                       e.message() +
+                           " (the first line is read as a sample, not a header, since a field of it "
+                           "starts like a number)");
+    }
     ++rows;
   }
   if (rows == 0) reader.fail(row.line + 1, 1, "no samples");

@@ -43,12 +43,12 @@ inline std::size_t chunk_begin(std::size_t n, std::size_t chunks, std::size_t c)
   return n / chunks * c + std::min(c, n % chunks);
 }
 
-// The threads a parallel step can use: the machine's hardware threads (no cap when it does not
-// say). A step ends when every one of its threads has, so a thread the machine has no core for
-// holds the others until it is scheduled: on 2 cores, 3 threads made a 7-tile scan 3.5 times
-// slower than 1. The output does not depend on the thread count, so the cap changes nothing else.
+// The threads a parallel step can use: at most the CPUs the process may run on (hardware_threads).
+// A step ends when every one of its threads has, so a thread with no core to run on holds the
+// others until it is scheduled: on 2 cores, 3 threads made a 7-tile scan 3.5 times slower than 1.
+// The output does not depend on the thread count, so the cap changes nothing else.
 inline std::size_t usable_threads(std::size_t threads) {
-  static const std::size_t hardware = std::thread::hardware_concurrency();
+  const std::size_t hardware = hardware_threads();
   return hardware > 0 ? std::min(threads, hardware) : threads;
 }
 

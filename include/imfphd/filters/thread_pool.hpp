@@ -12,6 +12,11 @@
 
 namespace imfphd {
 
+// The CPUs this process may run on: its affinity mask where the system has one (taskset, cpusets
+// and containers narrow it, and std::thread::hardware_concurrency() counts the whole machine
+// regardless), else hardware_concurrency(); 0 when neither says. Read once.
+std::size_t hardware_threads();
+
 class ThreadPool {
  public:
   // The pool every parallel_chunks call shares. It starts threads as callers first ask for them.
