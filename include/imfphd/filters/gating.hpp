@@ -9,6 +9,10 @@
 #include <limits>
 #include <vector>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include "imfphd/filters/parallel_for.hpp"
 #include "imfphd/gaussian/kalman.hpp"
 #include "imfphd/spatial/grid_index.hpp"
@@ -32,8 +36,11 @@ struct GatedPairs {
 // kModelsWithDistances) and the least of them: the union of the per-model gates holds z when
 // that least one is within the threshold.
 inline constexpr std::size_t kModelsWithDistances = 16;
-template <class Terms, int NZ>
-double least_distance_squared(const Terms* t, std::size_t L, const MeasurementVector<NZ>& z, double* d2) {
+// LS > 0 fixes the model count L at compile time, so that the loops over the models unroll.
+template <std::size_t LS = 0, class Terms, int NZ>
+double least_distance_squared(const Terms* t, std::size_t run_time_L, const MeasurementVector<NZ>& z,
+                              double* d2) {
+  const std::size_t L = LS > 0 ? LS : run_time_L;
   double d2_min = std::numeric_limits<double>::infinity();
   for (std::size_t u = 0; u < L; ++u) {
     if (!t[u].valid) continue;
@@ -46,9 +53,10 @@ double least_distance_squared(const Terms* t, std::size_t L, const MeasurementVe
 
 // Records the pair (j, z) with log q^u for every model, from the distances d2 of
 // least_distance_squared.
-template <class Terms, int NZ>
-void record_pair(const Terms* t, std::size_t L, const MeasurementVector<NZ>& z, const double* d2,
+template <std::size_t LS = 0, class Terms, int NZ>
+void record_pair(const Terms* t, std::size_t run_time_L, const MeasurementVector<NZ>& z, const double* d2,
                  std::uint32_t index, GatedPairs& out) {
+  const std::size_t L = LS > 0 ? LS : run_time_L;
   out.z.push_back(index);
   for (std::size_t u = 0; u < L; ++u)
     out.log_q.push_back(
@@ -137,8 +145,9 @@ struct GateBox {
                              static_cast<unsigned>(y >= lo[1]) & static_cast<unsigned>(y <= hi[1]));
   }
 };
-template <class Terms>
-GateBox gate_box(const Terms* t, std::size_t L, double threshold, bool two_d) {
+template <std::size_t LS = 0, class Terms>
+GateBox gate_box(const Terms* t, std::size_t run_time_L, double threshold, bool two_d) {
+  const std::size_t L = LS > 0 ? LS : run_time_L;
   const double inf = std::numeric_limits<double>::infinity();
   GateBox box{{inf, two_d ? inf : -inf}, {-inf, two_d ? -inf : inf}};
   bool any = false;
@@ -206,9 +215,10 @@ inline constexpr std::size_t kIndexMeasurementsFrom = 32;
 // Every component against every measurement, as gate_brute_force, but a pair is scored only if
 // the measurement lies in the component's gate box: two comparisons per axis rule out most pairs,
 // where the per-model distances cost far more. The same pairs as gate_brute_force.
-template <int NX, int NZ, class Terms>
-void gate_scanned(const std::vector<Terms>& terms, std::size_t L, const MeasurementColumns<NZ>& Z,
-                  double threshold, GatedPairs& out) {
+template <std::size_t LS, int NX, int NZ, class Terms>
+void gate_scanned_models(const std::vector<Terms>& terms, std::size_t run_time_L,
+                         const MeasurementColumns<NZ>& Z, double threshold, GatedPairs& out) {
+  const std::size_t L = LS > 0 ? LS : run_time_L;
   out.models = L;
   out.z.clear();
   out.log_q.clear();
@@ -218,24 +228,52 @@ void gate_scanned(const std::vector<Terms>& terms, std::size_t L, const Measurem
   double d2[kModelsWithDistances] = {};  // written for every valid model before it is read
   for (std::size_t j = 0; j < J; ++j) {
     const Terms* t = terms.data() + j * L;
-    const GateBox box = gate_box(t, L, threshold, two_d);
+    const GateBox box = gate_box<LS>(t, L, threshold, two_d);
     // The box test's outcome is hard to predict, so the measurements inside are listed without
     // branches first.
     constexpr Eigen::Index kBlock = 32;
     std::uint32_t inside[kBlock];
     for (Eigen::Index first = 0; first < Z.cols(); first += kBlock) {
       std::size_t n = 0;
-      for (Eigen::Index i = first; i < std::min(Z.cols(), first + kBlock); ++i) {
-        inside[n] = static_cast<std::uint32_t>(i);
-        n += static_cast<std::size_t>(box.holds(Z(0, i), two_d ? Z(1, i) : 0.0));
+      const Eigen::Index end = std::min(Z.cols(), first + kBlock);
+#if defined(__SSE2__)
+      if constexpr (NZ == 2) {
+        // A column's two coordinates compared with both intervals at once (the same ordered
+        // comparisons as GateBox::holds, so a NaN coordinate fails too).
+        const __m128d lo = _mm_loadu_pd(box.lo), hi = _mm_loadu_pd(box.hi);
+        const double* column = Z.data();
+        for (Eigen::Index i = first; i < end; ++i) {
+          const __m128d v = _mm_loadu_pd(column + 2 * i);
+          inside[n] = static_cast<std::uint32_t>(i);
+          n += static_cast<std::size_t>(
+              _mm_movemask_pd(_mm_and_pd(_mm_cmpge_pd(v, lo), _mm_cmple_pd(v, hi))) == 3);
+        }
+      } else
+#endif
+      {
+        for (Eigen::Index i = first; i < end; ++i) {
+          inside[n] = static_cast<std::uint32_t>(i);
+          n += static_cast<std::size_t>(box.holds(Z(0, i), two_d ? Z(1, i) : 0.0));
+        }
       }
       for (std::size_t k = 0; k < n; ++k) {
         const MeasurementVector<NZ> z = Z.col(inside[k]);
-        if (least_distance_squared(t, L, z, d2) <= threshold) record_pair(t, L, z, d2, inside[k], out);
+        if (least_distance_squared<LS>(t, L, z, d2) <= threshold)
+          record_pair<LS>(t, L, z, d2, inside[k], out);
       }
     }
     out.offsets[j + 1] = out.z.size();
   }
+}
+
+// gate_scanned_models, with the model count fixed at compile time for two models.
+template <int NX, int NZ, class Terms>
+void gate_scanned(const std::vector<Terms>& terms, std::size_t L, const MeasurementColumns<NZ>& Z,
+                  double threshold, GatedPairs& out) {
+  if (L == 2)
+    gate_scanned_models<2, NX, NZ>(terms, L, Z, threshold, out);
+  else
+    gate_scanned_models<0, NX, NZ>(terms, L, Z, threshold, out);
 }
 
 // Indexed gating over all components, in `threads` chunks whose pair lists are joined in order:

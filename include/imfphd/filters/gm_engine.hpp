@@ -7,11 +7,13 @@
 //  - kImf: one GM-PHD update per model, normalised per model, fused per (component,
 //    measurement) with model probabilities computed in the log domain (section 3).
 #include <algorithm>
+#include <array>
 #include <bit>
 #include <cmath>
 #include <cstdint>
 #include <iterator>
 #include <limits>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -191,7 +193,7 @@ class GmPhdEngine {
     if (plan.chunks == 1) {
       if (next_.capacity() < last_updated_size_) next_.reserve(last_updated_size_ + last_updated_size_ / 4);
       Appender out(next_);
-      emit_updated(Z, 0, J, scratch_, out);
+      emit_updated_for_models(Z, 0, J, scratch_, out);
       out.finish();
     } else {
       // Every chunk writes into its own part (kept between scans, so they stop growing); the
@@ -201,7 +203,7 @@ class GmPhdEngine {
       chunk_scratch_.resize(plan.chunks);
       parallel_chunks(J, plan, [&](std::size_t part, std::size_t first, std::size_t last) {
         Appender out(parts_[part].value);
-        emit_updated(Z, first, last, chunk_scratch_[part].value, out);
+        emit_updated_for_models(Z, first, last, chunk_scratch_[part].value, out);
         out.finish();
       });
       part_base_.resize(plan.chunks + 1);
@@ -395,16 +397,31 @@ class GmPhdEngine {
     log_denominator_.resize(M * slots);
     parallel_chunks(M, chunk_plan(M, model_.threads, 256),
                     [&](std::size_t, std::size_t first, std::size_t last) {
-                      std::vector<LogSumAccumulator> acc(slots, LogSumAccumulator(log_kappa));
-                      for (std::size_t i = first; i < last; ++i) {
-                        std::fill(acc.begin(), acc.end(), LogSumAccumulator(log_kappa));
-                        const double* term = by_z_log_terms_.data() + by_z_start_[i] * L;
-                        for (std::size_t k = by_z_start_[i]; k < by_z_start_[i + 1]; ++k)
-                          for (std::size_t u = 0; u < L; ++u) acc[slots == 1 ? 0 : u].add(*term++);
-                        for (std::size_t s2 = 0; s2 < slots; ++s2)
-                          log_denominator_[i * slots + s2] = acc[s2].value();
-                      }
+                      if (L == 2 && slots == 2)
+                        sum_normalisers<2, 2>(first, last, slots, log_kappa);
+                      else if (L == 2 && slots == 1)
+                        sum_normalisers<2, 1>(first, last, slots, log_kappa);
+                      else
+                        sum_normalisers<0, 0>(first, last, slots, log_kappa);
                     });
+  }
+
+  // The log-sums of log_normalisers for measurements first..last-1. With the model and slot
+  // counts fixed at compile time (LS, SLOTS > 0) the accumulators live in registers; the terms are
+  // added in the same order either way.
+  template <std::size_t LS, std::size_t SLOTS>
+  void sum_normalisers(std::size_t first, std::size_t last, std::size_t run_time_slots, double log_kappa) {
+    const std::size_t L = model_count<LS>();
+    const std::size_t slots = SLOTS > 0 ? SLOTS : run_time_slots;
+    std::conditional_t<(SLOTS > 0), std::array<LogSumAccumulator, SLOTS>, std::vector<LogSumAccumulator>> acc;
+    if constexpr (SLOTS == 0) acc.resize(slots);
+    for (std::size_t i = first; i < last; ++i) {
+      std::fill(acc.begin(), acc.end(), LogSumAccumulator(log_kappa));
+      const double* term = by_z_log_terms_.data() + by_z_start_[i] * L;
+      for (std::size_t k = by_z_start_[i]; k < by_z_start_[i + 1]; ++k)
+        for (std::size_t u = 0; u < L; ++u) acc[slots == 1 ? 0 : u].add(*term++);
+      for (std::size_t s2 = 0; s2 < slots; ++s2) log_denominator_[i * slots + s2] = acc[s2].value();
+    }
   }
 
   // At least n elements: the scratch is sized per component, and only ever needs to grow.
@@ -439,10 +456,31 @@ class GmPhdEngine {
     std::size_t n_ = 0;
   };
 
+  // emit_updated with the model count fixed at compile time for two models (the paper's fitted
+  // noise), so that its per-model loops unroll and their terms stay in registers; the same
+  // operations in the same order as with a run-time count.
+  void emit_updated_for_models(const MeasurementColumns<NZ>& Z, std::size_t first, std::size_t last,
+                               EmitScratch& s, Appender& out) const {
+    if (model_.noise.size() == 2)
+      emit_updated<2>(Z, first, last, s, out);
+    else
+      emit_updated<0>(Z, first, last, s, out);
+  }
+
+  // The number of models: LS when it is fixed at compile time (LS > 0), else the model's.
+  template <std::size_t LS>
+  std::size_t model_count() const {
+    if constexpr (LS > 0)
+      return LS;
+    else
+      return model_.noise.size();
+  }
+
   // The updated components of predicted components first..last-1, in order, added to out.
+  template <std::size_t LS>
   void emit_updated(const MeasurementColumns<NZ>& Z, std::size_t first, std::size_t last, EmitScratch& s,
                     Appender& out) const {
-    const std::size_t L = model_.noise.size();
+    const std::size_t L = model_count<LS>();
     const double T = model_.reduction.prune_threshold;
     s.gains.resize(L);
     s.m_u.resize(L);
@@ -463,7 +501,7 @@ class GmPhdEngine {
       // The weights need only the innovation terms; the gains follow if any term is kept. A gain
       // that fails (non-finite K or P_post) makes its model invalid, and the weights are redone.
       for (std::size_t u = 0; u < L; ++u) s.gains[u].valid = terms_[j * L + u].valid;
-      if (!any_kept(j, p0, p1, s)) continue;
+      if (!any_kept<LS>(j, p0, p1, s)) continue;
       bool gains_changed = false;
       for (std::size_t u = 0; u < L; ++u) {
         if (!terms_[j * L + u].valid) continue;
@@ -474,9 +512,9 @@ class GmPhdEngine {
           kalman_gain_terms<NX, NZ>(s.gains[u], moments(j, u).second, model_.H, model_.noise[u].R);
         gains_changed = gains_changed || !s.gains[u].valid;
       }
-      if (gains_changed && !any_kept(j, p0, p1, s)) continue;
+      if (gains_changed && !any_kept<LS>(j, p0, p1, s)) continue;
       if (rule_ == GmUpdateRule::kImf)
-        emit_imf(Z, j, p0, p1, s, out);
+        emit_imf<LS>(Z, j, p0, p1, s, out);
       else
         emit_mixture(Z, j, p0, p1, s, out);
     }
@@ -484,8 +522,9 @@ class GmPhdEngine {
 
   // Fills s.weight (and s.theta) for component j's pairs p0..p1-1 under the validity flags in
   // s.gains; true if any weight reaches the prune threshold.
+  template <std::size_t LS>
   bool any_kept(std::size_t j, std::size_t p0, std::size_t p1, EmitScratch& s) const {
-    const std::size_t L = model_.noise.size();
+    const std::size_t L = model_count<LS>();
     const double T = model_.reduction.prune_threshold;
     const double ninf = -std::numeric_limits<double>::infinity();
     // A weight whose log lies below log T by far more than exp's round-off is surely below T:
@@ -579,9 +618,10 @@ class GmPhdEngine {
   }
 
   // Section 3 steps 3-5: one fused term per gated measurement.
+  template <std::size_t LS>
   void emit_imf(const MeasurementColumns<NZ>& Z, std::size_t j, std::size_t p0, std::size_t p1,
                 EmitScratch& s, Appender& out) const {
-    const std::size_t L = model_.noise.size();
+    const std::size_t L = model_count<LS>();
     const double T = model_.reduction.prune_threshold;
     const Component& c = components_[j];
     for (std::size_t p = p0; p < p1; ++p) {
