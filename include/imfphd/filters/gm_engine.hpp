@@ -619,8 +619,8 @@ class GmPhdEngine {
 
   // Section 3 steps 3-5: one fused term per gated measurement.
   template <std::size_t LS>
-  void emit_imf(const MeasurementColumns<NZ>& Z, std::size_t j, std::size_t p0, std::size_t p1,
-                EmitScratch& s, Appender& out) const {
+  IMFPHD_FLATTEN void emit_imf(const MeasurementColumns<NZ>& Z, std::size_t j, std::size_t p0, std::size_t p1,
+                               EmitScratch& s, Appender& out) const {
     const std::size_t L = model_count<LS>();
     const double T = model_.reduction.prune_threshold;
     const Component& c = components_[j];

@@ -8,6 +8,15 @@
 
 #include "imfphd/gaussian/gaussian.hpp"
 
+// Inlines every call made by a small hot kernel: GCC left pieces of Eigen's fixed-size products
+// and assignments out of line, and which ones depended on the translation unit whose copy of the
+// template the linker kept.
+#if defined(__GNUC__) || defined(__clang__)
+#define IMFPHD_FLATTEN [[gnu::flatten]]
+#else
+#define IMFPHD_FLATTEN
+#endif
+
 namespace imfphd {
 
 template <int NX>
@@ -27,8 +36,8 @@ using GainMatrix = Eigen::Matrix<double, NX, NZ>;
 // temporaries: written as one expression, Eigen evaluated the 4 x 4 triple product several
 // times slower, coefficient by coefficient.
 template <int NX>
-void kalman_predict(StateVector<NX>& m, StateCovariance<NX>& P, const StateCovariance<NX>& F,
-                    const StateCovariance<NX>& Q) {
+IMFPHD_FLATTEN void kalman_predict(StateVector<NX>& m, StateCovariance<NX>& P, const StateCovariance<NX>& F,
+                                   const StateCovariance<NX>& Q) {
   const StateVector<NX> Fm = F * m;
   m = Fm;
   StateCovariance<NX> FP;
@@ -173,9 +182,10 @@ std::optional<MeasurementAxes<NZ>> measurement_axes(const MeasurementMatrix<NZ, 
 // such an H add exact zeros to the picked coefficients. A general H makes eta non-finite when m
 // is, and S when P is, wherever the non-finite coefficient sits; so do these terms.
 template <int NX, int NZ>
-void kalman_innovation_terms(InnovationTerms<NX, NZ>& t, const StateVector<NX>& m,
-                             const StateCovariance<NX>& P, const MeasurementAxes<NZ>& axes,
-                             const MeasurementVector<NZ>& mu, const MeasurementCovariance<NZ>& R) {
+IMFPHD_FLATTEN void kalman_innovation_terms(InnovationTerms<NX, NZ>& t, const StateVector<NX>& m,
+                                            const StateCovariance<NX>& P, const MeasurementAxes<NZ>& axes,
+                                            const MeasurementVector<NZ>& mu,
+                                            const MeasurementCovariance<NZ>& R) {
   t.valid = false;
   t.log_norm = 0.0;
   const double m_zero = (m.array() * 0.0).sum();  // 0, or NaN when m is not finite
@@ -194,8 +204,9 @@ void kalman_innovation_terms(InnovationTerms<NX, NZ>& t, const StateVector<NX>& 
 // B - B H' K' + K R K' = B - (B H' - K R) K'. About 80 multiplications for 4/2 where the products
 // with I - K H take 200.
 template <int NX, int NZ>
-StateCovariance<NX> joseph_posterior(const StateCovariance<NX>& P, const GainMatrix<NX, NZ>& K,
-                                     const MeasurementAxes<NZ>& axes, const MeasurementCovariance<NZ>& R) {
+IMFPHD_FLATTEN StateCovariance<NX> joseph_posterior(const StateCovariance<NX>& P, const GainMatrix<NX, NZ>& K,
+                                                    const MeasurementAxes<NZ>& axes,
+                                                    const MeasurementCovariance<NZ>& R) {
   Eigen::Matrix<double, NZ, NX> HP(axes.size(), P.cols());
   for (Eigen::Index r = 0; r < axes.size(); ++r) HP.row(r) = P.row(axes[r]);
   StateCovariance<NX> B = P;
@@ -212,8 +223,8 @@ StateCovariance<NX> joseph_posterior(const StateCovariance<NX>& P, const GainMat
 // kalman_gain_terms for an H that reads the given axes: K = P H' S^-1 picks P's columns, and the
 // Joseph-form posterior is joseph_posterior.
 template <int NX, int NZ>
-void kalman_gain_terms(UpdateTerms<NX, NZ>& t, const StateCovariance<NX>& P, const MeasurementAxes<NZ>& axes,
-                       const MeasurementCovariance<NZ>& R) {
+IMFPHD_FLATTEN void kalman_gain_terms(UpdateTerms<NX, NZ>& t, const StateCovariance<NX>& P,
+                                      const MeasurementAxes<NZ>& axes, const MeasurementCovariance<NZ>& R) {
   if (!t.valid) return;
   GainMatrix<NX, NZ> PHt(P.rows(), axes.size());
   for (Eigen::Index r = 0; r < axes.size(); ++r) PHt.col(r) = P.col(axes[r]);

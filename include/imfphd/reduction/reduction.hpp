@@ -48,8 +48,8 @@ inline double power_of_two(int e) {
 // Moment-matched merge of the components at `members` (the first is the heaviest, whose label
 // is kept). Per-model moments are merged too when the components carry them (section 3, step 6).
 template <int NX, class Index>
-GmComponent<NX> merge_members(const std::vector<GmComponent<NX>>& components,
-                              std::span<const Index> members) {
+IMFPHD_FLATTEN GmComponent<NX> merge_members(const std::vector<GmComponent<NX>>& components,
+                                             std::span<const Index> members) {
   const GmComponent<NX>& head = components[members.front()];
   // The moments are weighted by w / 2^e, 2^e about the head's weight (a power of two, held
   // within 2^-1000..2^1000 so that it is a normal double): scaling by it is exact, so the result is the
