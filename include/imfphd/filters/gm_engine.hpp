@@ -478,8 +478,8 @@ class GmPhdEngine {
 
   // The updated components of predicted components first..last-1, in order, added to out.
   template <std::size_t LS>
-  void emit_updated(const MeasurementColumns<NZ>& Z, std::size_t first, std::size_t last, EmitScratch& s,
-                    Appender& out) const {
+  IMFPHD_FLATTEN void emit_updated(const MeasurementColumns<NZ>& Z, std::size_t first, std::size_t last,
+                                   EmitScratch& s, Appender& out) const {
     const std::size_t L = model_count<LS>();
     const double T = model_.reduction.prune_threshold;
     s.gains.resize(L);

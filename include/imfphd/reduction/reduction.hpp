@@ -432,8 +432,8 @@ class MixtureReducer {
   // merged. The candidates are tested in any order but collected as ranks and sorted, so the
   // members reach merge_members in the heaviest-first order, as in merge_every_pair. The
   // moments are matched afterwards, in emit_heads, where the members can be fetched ahead.
-  void merge_by_heads(std::vector<Component>& in, double U, int axis0, int axis1,
-                      std::vector<Component>& out) {
+  IMFPHD_FLATTEN void merge_by_heads(std::vector<Component>& in, double U, int axis0, int axis1,
+                                     std::vector<Component>& out) {
     const std::size_t J = in.size();
     const auto& items = grid_.items();
     used_.assign(J + kStep, 0);                // by slot, so a box's flags lie together; padded for visit_box
@@ -468,8 +468,9 @@ class MixtureReducer {
       });
       // Sorted by rank, the high half; the slot, the low half, gives the index from the grid's
       // items, which lie near the box (order_ by rank would be a far read per member).
+      // Most heads admit none or one (a call of std::sort costs more than that).
       const auto first_admitted = admitted_slots_.begin();
-      std::sort(first_admitted, first_admitted + static_cast<std::ptrdiff_t>(admitted));
+      if (admitted > 1) std::sort(first_admitted, first_admitted + static_cast<std::ptrdiff_t>(admitted));
       head_begin_.push_back(members_.size());
       head_slot_.push_back(static_cast<std::uint32_t>(k));
       members_.push_back(j);
