@@ -180,9 +180,16 @@ class GmPhdEngine {
     const auto M = static_cast<std::size_t>(Z.cols());
     if (rule_ == GmUpdateRule::kImf) {
       // Per-model normalisers kappa + p_D sum_t w_t q^u_t(z), indexed [z * L + u].
-      log_normalisers(M, L, [&](std::size_t j, std::size_t p, double* log_terms) {
-        for (std::size_t u = 0; u < L; ++u) log_terms[u] = log_w_[j] + pairs_.log_q_of(p)[u];
-      });
+      if (L == 2)  // the paper's fitted noise: the loop over the models written out
+        log_normalisers(M, L, [&](std::size_t j, std::size_t p, double* log_terms) {
+          const double* log_q = pairs_.log_q_of(p);
+          log_terms[0] = log_w_[j] + log_q[0];
+          log_terms[1] = log_w_[j] + log_q[1];
+        });
+      else
+        log_normalisers(M, L, [&](std::size_t j, std::size_t p, double* log_terms) {
+          for (std::size_t u = 0; u < L; ++u) log_terms[u] = log_w_[j] + pairs_.log_q_of(p)[u];
+        });
     } else {
       log_normalisers(M, 1, [&](std::size_t j, std::size_t p, double* log_terms) {
         for (std::size_t u = 0; u < L; ++u) log_terms[u] = log_w_[j] + log_delta_[u] + pairs_.log_q_of(p)[u];
@@ -488,9 +495,9 @@ class GmPhdEngine {
     for (std::size_t j = first; j < last; ++j) {
       const Component& c = components_[j];
       if (c.w * (1.0 - model_.p_D) >= T) {
-        if (rule_ == GmUpdateRule::kImf)
+        if (rule_ == GmUpdateRule::kImf && !c.models.empty())
           out.add() = missed_detection(c);
-        else {
+        else {  // without per-model moments the IMF missed-detection term is this one too
           Component& o = out.add();
           o = c;
           o.w *= 1.0 - model_.p_D;
