@@ -432,8 +432,21 @@ class MixtureReducer {
   // merged. The candidates are tested in any order but collected as ranks and sorted, so the
   // members reach merge_members in the heaviest-first order, as in merge_every_pair. The
   // moments are matched afterwards, in emit_heads, where the members can be fetched ahead.
-  IMFPHD_FLATTEN void merge_by_heads(std::vector<Component>& in, double U, int axis0, int axis1,
-                                     std::vector<Component>& out) {
+  void merge_by_heads(std::vector<Component>& in, double U, int axis0, int axis1,
+                      std::vector<Component>& out) {
+    if constexpr (NX == Eigen::Dynamic)
+      merge_by_heads_loop(in, U, axis0, axis1, out);
+    else
+      merge_by_heads_flat(in, U, axis0, axis1, out);
+  }
+  // The fixed sizes' loop with every call inlined (for the dynamic size GCC then warns of an
+  // Eigen buffer it takes for uninitialised, a false positive, and the gain is in the fixed sizes).
+  IMFPHD_FLATTEN void merge_by_heads_flat(std::vector<Component>& in, double U, int axis0, int axis1,
+                                          std::vector<Component>& out) {
+    merge_by_heads_loop(in, U, axis0, axis1, out);
+  }
+  void merge_by_heads_loop(std::vector<Component>& in, double U, int axis0, int axis1,
+                           std::vector<Component>& out) {
     const std::size_t J = in.size();
     const auto& items = grid_.items();
     used_.assign(J + kStep, 0);                // by slot, so a box's flags lie together; padded for visit_box
@@ -940,18 +953,17 @@ class MixtureReducer {
   // their number; it may write up to kStep values.
   static std::size_t append_slots(std::uint32_t* out, std::size_t first, unsigned bits) {
 #if defined(__SSE2__)
-    // The set bits' positions for every 4-bit pattern, and their number.
-    static const __m128i kPositions[16] = {
-        _mm_setr_epi32(0, 0, 0, 0), _mm_setr_epi32(0, 0, 0, 0), _mm_setr_epi32(1, 0, 0, 0),
-        _mm_setr_epi32(0, 1, 0, 0), _mm_setr_epi32(2, 0, 0, 0), _mm_setr_epi32(0, 2, 0, 0),
-        _mm_setr_epi32(1, 2, 0, 0), _mm_setr_epi32(0, 1, 2, 0), _mm_setr_epi32(3, 0, 0, 0),
-        _mm_setr_epi32(0, 3, 0, 0), _mm_setr_epi32(1, 3, 0, 0), _mm_setr_epi32(0, 1, 3, 0),
-        _mm_setr_epi32(2, 3, 0, 0), _mm_setr_epi32(0, 2, 3, 0), _mm_setr_epi32(1, 2, 3, 0),
-        _mm_setr_epi32(0, 1, 2, 3)};
+    // The set bits' positions for every 4-bit pattern, and their number. A constant table: a
+    // static initialised by intrinsics is guarded, a test on every call.
+    alignas(16) static constexpr std::uint32_t kPositions[16][4] = {
+        {0, 0, 0, 0}, {0, 0, 0, 0}, {1, 0, 0, 0}, {0, 1, 0, 0}, {2, 0, 0, 0}, {0, 2, 0, 0},
+        {1, 2, 0, 0}, {0, 1, 2, 0}, {3, 0, 0, 0}, {0, 3, 0, 0}, {1, 3, 0, 0}, {0, 1, 3, 0},
+        {2, 3, 0, 0}, {0, 2, 3, 0}, {1, 2, 3, 0}, {0, 1, 2, 3}};
     static constexpr unsigned char kCount[16] = {0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4};
     static_assert(kStep == 4);
     _mm_storeu_si128(reinterpret_cast<__m128i*>(out),
-                     _mm_add_epi32(_mm_set1_epi32(static_cast<int>(first)), kPositions[bits]));
+                     _mm_add_epi32(_mm_set1_epi32(static_cast<int>(first)),
+                                   _mm_load_si128(reinterpret_cast<const __m128i*>(kPositions[bits]))));
     return kCount[bits];
 #else
     std::size_t n = 0;
