@@ -1,14 +1,17 @@
 // parallel_chunks: every chunk runs exactly once over its own range, whatever the thread count,
 // and a chunk's exception reaches the caller. The thread pool under it: every worker runs once,
-// a job inside a job and jobs from several callers at once still get done.
+// a job inside a job and jobs from several callers at once still get done. The CPU count that caps
+// the threads: CPU-time limits as the cgroup files write them.
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <optional>
 #include <stdexcept>
 #include <thread>
 #include <vector>
 
 #include "imfphd/filters/parallel_for.hpp"
+#include "imfphd/filters/thread_pool.hpp"
 
 namespace imfphd {
 namespace {
@@ -104,6 +107,33 @@ TEST(ThreadPool, CallersOnSeveralThreadsEachGetTheirWholeResult) {
   for (auto& c : callers) c.join();
   for (std::size_t t = 0; t < kCallers; ++t)
     for (std::size_t i = 0; i < kN; ++i) ASSERT_EQ(seen[t][i], static_cast<int>(kRounds)) << t << " " << i;
+}
+
+TEST(HardwareThreads, CpuTimeLimitsCountTheirCpusRoundedUp) {
+  EXPECT_EQ(cpu_limit_from_quota("100000\n", "100000\n"), 1u);  // v1 files, newline and all
+  EXPECT_EQ(cpu_limit_from_quota("150000", "100000"), 2u);      // 1.5 CPUs: two run, throttled
+  EXPECT_EQ(cpu_limit_from_quota("50000", "100000"), 1u);
+  EXPECT_EQ(cpu_limit_from_quota("9223372036854775807", "1"), 9223372036854775807u);  // no overflow
+  EXPECT_EQ(cpu_limit_from_quota("-1", "100000"), std::nullopt);                      // v1: no limit
+  EXPECT_EQ(cpu_limit_from_quota("0", "100000"), std::nullopt);
+  EXPECT_EQ(cpu_limit_from_quota("100000", "0"), std::nullopt);
+  EXPECT_EQ(cpu_limit_from_quota("1e5", "100000"), std::nullopt);
+  EXPECT_EQ(cpu_limit_from_quota("", "100000"), std::nullopt);
+  EXPECT_EQ(cpu_limit_from_cpu_max("200000 100000\n"), 2u);  // v2 cpu.max
+  EXPECT_EQ(cpu_limit_from_cpu_max("250000 100000"), 3u);
+  EXPECT_EQ(cpu_limit_from_cpu_max("max 100000\n"), std::nullopt);
+  EXPECT_EQ(cpu_limit_from_cpu_max("200000"), std::nullopt);
+  EXPECT_EQ(cpu_limit_from_cpu_max(""), std::nullopt);
+}
+
+TEST(HardwareThreads, AtLeastOneAndNoMoreThanTheMachineHas) {
+  const std::size_t n = hardware_threads();
+  EXPECT_GE(n, 1u);
+  if (std::thread::hardware_concurrency() > 0) {
+    EXPECT_LE(n, std::thread::hardware_concurrency());
+  }
+  EXPECT_EQ(usable_threads(n + 5), n);
+  EXPECT_EQ(usable_threads(1), 1u);
 }
 
 }  // namespace

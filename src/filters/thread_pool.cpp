@@ -1,6 +1,11 @@
 #include "imfphd/filters/thread_pool.hpp"
 
+#include <algorithm>
+#include <charconv>
 #include <chrono>
+#include <fstream>
+#include <iterator>
+#include <string>
 
 #if defined(__linux__)
 #include <sched.h>
@@ -36,19 +41,147 @@ bool poll(Done&& done) {
   }
 }
 
+std::string_view trimmed(std::string_view s) {
+  const auto space = [](char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r'; };
+  while (!s.empty() && space(s.front())) s.remove_prefix(1);
+  while (!s.empty() && space(s.back())) s.remove_suffix(1);
+  return s;
+}
+
+std::optional<std::int64_t> whole_number(std::string_view s) {
+  s = trimmed(s);
+  std::int64_t value = 0;
+  const auto [end, error] = std::from_chars(s.data(), s.data() + s.size(), value);
+  if (s.empty() || error != std::errc() || end != s.data() + s.size()) return std::nullopt;
+  return value;
+}
+
+#if defined(__linux__)
+std::optional<std::string> file_text(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) return std::nullopt;
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+// Whether the comma-separated list holds `item` ("cpu,cpuacct" holds "cpu", "cpuset" does not).
+bool lists(std::string_view list, std::string_view item) {
+  while (!list.empty()) {
+    const auto comma = list.find(',');
+    if (list.substr(0, comma) == item) return true;
+    if (comma == std::string_view::npos) break;
+    list.remove_prefix(comma + 1);
+  }
+  return false;
+}
+
+// Calls f(line) for every line of text.
+template <class F>
+void for_each_line(std::string_view text, F&& f) {
+  while (!text.empty()) {
+    const auto end = text.find('\n');
+    f(text.substr(0, end));
+    if (end == std::string_view::npos) break;
+    text.remove_prefix(end + 1);
+  }
+}
+
+// The tightest limit limit_at(dir) gives for the group at mount + relative and each of its
+// ancestors up to the mount: a parent's limit binds its children too.
+template <class LimitAt>
+std::optional<std::size_t> tightest_limit(const std::string& mount, std::string relative,
+                                          LimitAt&& limit_at) {
+  std::optional<std::size_t> best;
+  for (;;) {
+    if (const auto n = limit_at(mount + relative)) best = best ? std::min(*best, *n) : *n;
+    if (relative.empty() || relative == "/") return best;
+    relative.resize(relative.rfind('/'));  // "/a/b" -> "/a" -> "" (the mount itself)
+  }
+}
+
+// The CPU-time limit of this process's control group, from /proc/self/cgroup and the cgroup
+// mounts in /proc/self/mountinfo; nullopt when there is none or it cannot be read.
+std::optional<std::size_t> cgroup_cpu_limit() {
+  const auto groups = file_text("/proc/self/cgroup");
+  const auto mounts = file_text("/proc/self/mountinfo");
+  if (!groups || !mounts) return std::nullopt;
+  std::optional<std::string> v2_group, v1_group;  // the group's path in each hierarchy
+  for_each_line(*groups, [&](std::string_view line) {
+    const auto first = line.find(':');
+    const auto second = first == std::string_view::npos ? first : line.find(':', first + 1);
+    if (second == std::string_view::npos) return;
+    const auto id = line.substr(0, first), controllers = line.substr(first + 1, second - first - 1);
+    const std::string path(line.substr(second + 1));
+    if (id == "0" && controllers.empty()) v2_group = path;
+    if (lists(controllers, "cpu")) v1_group = path;
+  });
+  std::optional<std::size_t> best;
+  const auto tighten = [&](std::optional<std::size_t> n) {
+    if (n) best = best ? std::min(*best, *n) : *n;
+  };
+  // A mountinfo line: "id parent major:minor root mount-point options ... - type source super-options".
+  for_each_line(*mounts, [&](std::string_view line) {
+    const auto dash = line.find(" - ");
+    if (dash == std::string_view::npos) return;
+    std::string_view fields[5];
+    std::string_view left = line.substr(0, dash);
+    for (auto& field : fields) {
+      const auto space = left.find(' ');
+      field = left.substr(0, space);
+      left.remove_prefix(space == std::string_view::npos ? left.size() : space + 1);
+    }
+    std::string_view right = line.substr(dash + 3);
+    const auto type = right.substr(0, right.find(' '));
+    const auto super_options = right.substr(right.rfind(' ') + 1);
+    const std::string root(fields[3]), mount(fields[4]);
+    // The group's path below the mount: a mount of a sub-tree (a container's) has that tree as root.
+    const auto below_mount = [&](const std::string& group) {
+      if (root == "/" || !group.starts_with(root)) return group;
+      return group.substr(root.size());
+    };
+    if (type == "cgroup2" && v2_group)
+      tighten(tightest_limit(mount, below_mount(*v2_group), [](const std::string& dir) {
+        const auto text = file_text(dir + "/cpu.max");
+        return text ? cpu_limit_from_cpu_max(*text) : std::nullopt;
+      }));
+    if (type == "cgroup" && v1_group && lists(super_options, "cpu"))
+      tighten(tightest_limit(mount, below_mount(*v1_group), [](const std::string& dir) {
+        const auto quota = file_text(dir + "/cpu.cfs_quota_us");
+        const auto period = file_text(dir + "/cpu.cfs_period_us");
+        return quota && period ? cpu_limit_from_quota(*quota, *period) : std::nullopt;
+      }));
+  });
+  return best;
+}
+#endif
+
 }  // namespace
+
+std::optional<std::size_t> cpu_limit_from_quota(std::string_view quota, std::string_view period) {
+  const auto q = whole_number(quota), p = whole_number(period);
+  if (!q || !p || *q <= 0 || *p <= 0) return std::nullopt;
+  return static_cast<std::size_t>(*q / *p + (*q % *p != 0 ? 1 : 0));
+}
+
+std::optional<std::size_t> cpu_limit_from_cpu_max(std::string_view line) {
+  line = trimmed(line);
+  const auto space = line.find(' ');
+  if (space == std::string_view::npos) return std::nullopt;
+  return cpu_limit_from_quota(line.substr(0, space), line.substr(space + 1));
+}
 
 std::size_t hardware_threads() {
   static const std::size_t count = [] {
+    auto n = static_cast<std::size_t>(std::thread::hardware_concurrency());
 #if defined(__linux__)
     cpu_set_t allowed;
     CPU_ZERO(&allowed);
-    if (sched_getaffinity(0, sizeof(allowed), &allowed) == 0) {
-      const int n = CPU_COUNT(&allowed);
-      if (n > 0) return static_cast<std::size_t>(n);
-    }
+    if (sched_getaffinity(0, sizeof(allowed), &allowed) == 0 && CPU_COUNT(&allowed) > 0)
+      n = static_cast<std::size_t>(CPU_COUNT(&allowed));
+    // A limit of CPU time lets the threads run side by side only until the period's quota is
+    // spent; past the limit's CPUs, threads add waiting, not work.
+    if (const auto limit = cgroup_cpu_limit(); limit && (n == 0 || *limit < n)) n = *limit;
 #endif
-    return static_cast<std::size_t>(std::thread::hardware_concurrency());
+    return n;
   }();
   return count;
 }

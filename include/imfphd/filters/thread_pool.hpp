@@ -7,6 +7,8 @@
 #include <cstddef>
 #include <cstdint>
 #include <mutex>
+#include <optional>
+#include <string_view>
 #include <thread>
 #include <vector>
 
@@ -14,8 +16,16 @@ namespace imfphd {
 
 // The CPUs this process may run on: its affinity mask where the system has one (taskset, cpusets
 // and containers narrow it, and std::thread::hardware_concurrency() counts the whole machine
-// regardless), else hardware_concurrency(); 0 when neither says. Read once.
+// regardless), else hardware_concurrency(); 0 when neither says. A CPU-time limit of the process's
+// control group (cgroup v2 cpu.max, v1 cpu.cfs_quota_us, as `docker --cpus` and Kubernetes CPU
+// limits set) lowers it to the limit rounded up, counting the group's ancestors too. Read once.
 std::size_t hardware_threads();
+
+// The CPUs a CFS bandwidth limit of `quota` microseconds per `period` allows, rounded up; nullopt
+// for no limit ("max" or -1) or text that is not a limit. Both as the cgroup files hold them.
+std::optional<std::size_t> cpu_limit_from_quota(std::string_view quota, std::string_view period);
+// The same from a cgroup v2 cpu.max line, "quota period" ("max 100000" is no limit).
+std::optional<std::size_t> cpu_limit_from_cpu_max(std::string_view line);
 
 class ThreadPool {
  public:
