@@ -94,7 +94,8 @@ std::optional<std::size_t> tightest_limit(const std::string& mount, std::string 
   for (;;) {
     if (const auto n = limit_at(mount + relative)) best = best ? std::min(*best, *n) : *n;
     if (relative.empty() || relative == "/") return best;
-    relative.resize(relative.rfind('/'));  // "/a/b" -> "/a" -> "" (the mount itself)
+    const auto slash = relative.rfind('/');  // "/a/b" -> "/a" -> "" (the mount itself)
+    relative.resize(slash == std::string::npos ? 0 : slash);
   }
 }
 
@@ -135,8 +136,9 @@ std::optional<std::size_t> cgroup_cpu_limit() {
     const std::string root(fields[3]), mount(fields[4]);
     // The group's path below the mount: a mount of a sub-tree (a container's) has that tree as root.
     const auto below_mount = [&](const std::string& group) {
-      if (root == "/" || !group.starts_with(root)) return group;
-      return group.substr(root.size());
+      const bool inside =
+          group.starts_with(root) && (group.size() == root.size() || group[root.size()] == '/');
+      return root == "/" || !inside ? group : group.substr(root.size());
     };
     if (type == "cgroup2" && v2_group)
       tighten(tightest_limit(mount, below_mount(*v2_group), [](const std::string& dir) {
@@ -179,7 +181,10 @@ std::size_t hardware_threads() {
       n = static_cast<std::size_t>(CPU_COUNT(&allowed));
     // A limit of CPU time lets the threads run side by side only until the period's quota is
     // spent; past the limit's CPUs, threads add waiting, not work.
-    if (const auto limit = cgroup_cpu_limit(); limit && (n == 0 || *limit < n)) n = *limit;
+    try {
+      if (const auto limit = cgroup_cpu_limit(); limit && (n == 0 || *limit < n)) n = *limit;
+    } catch (...) {  // a limit that cannot be read is no limit
+    }
 #endif
     return n;
   }();
