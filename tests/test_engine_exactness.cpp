@@ -37,8 +37,7 @@ void expect_same(const Engine& a, const Engine& b, int k) {
   }
 }
 
-void run_both(GmModel<4, 2> model, GmUpdateRule rule, int scans = 100) {
-  const Scenario s = paper_scenario();
+void run_both(GmModel<4, 2> model, GmUpdateRule rule, int scans = 100, const Scenario& s = paper_scenario()) {
   const auto sim = simulate_run(s, 7, 3);
   model.brute_force = true;
   model.threads = 1;
@@ -92,6 +91,21 @@ TEST(EngineExactness, IndexedGmPhdEqualsBruteForceOnPaperScenario) {
   const auto full = paper_model();
   run_both(full.with_single_noise(full.noise[0]), GmUpdateRule::kMixture);
   run_both(full.with_single_noise(full.noise[1]), GmUpdateRule::kMixture);
+}
+
+// The paper's scans hold fewer measurements than kIndexMeasurementsFrom, so they are gated
+// without the measurement grid. A world of nine tiles has more in every scan: its gating looks the
+// measurements up in the grid, and its pairs name their slots there.
+TEST(EngineExactness, IndexedEqualsBruteForceOnATiledWorldGatedThroughTheGrid) {
+  const Scenario s = tile_scenario(paper_scenario(), 9);
+  const auto sim = simulate_run(s, 7, 3);
+  for (int k = 1; k <= 40; ++k)
+    ASSERT_GE(static_cast<std::size_t>(sim.measurements.at(k).cols()), kIndexMeasurementsFrom);
+  TrackingModel with_transition = s.model;
+  with_transition.imf.transition = Matrix{{0.9, 0.1}, {0.2, 0.8}};
+  run_both(GmModel<4, 2>::from(s.model), GmUpdateRule::kImf, 40, s);
+  run_both(GmModel<4, 2>::from(s.model), GmUpdateRule::kMixture, 40, s);
+  run_both(GmModel<4, 2>::from(with_transition), GmUpdateRule::kImf, 25, s);
 }
 
 TEST(EngineExactness, IndexedImfWithTransitionMatrixEqualsBruteForce) {

@@ -79,6 +79,46 @@ TEST(GatingIndex, IndexedGateEqualsBruteForceInOneAndThreeDimensions) {
   }
 }
 
+// Pairs that name their measurement's slot (what the filters use) are the brute force's once
+// each slot is mapped back through the grid, and the slot columns hold the scan's columns, in
+// one, two and three dimensions and on 1 to 3 threads. Below kIndexMeasurementsFrom no grid is
+// built and the pairs name the measurement itself.
+TEST(GatingIndex, PairsNamingSlotsMapBackToTheBruteForcePairs) {
+  Rng rng(21);
+  for (int nz : {1, 2, 3}) {
+    const double gamma = chi2_inverse_cdf(0.999, nz);
+    const auto terms = random_terms<Eigen::Dynamic, Eigen::Dynamic>(rng, 250, 2, 2 * nz, nz, 300.0);
+    const auto Z = random_measurements<Eigen::Dynamic>(rng, 300, nz, 300.0);
+    const GatedPairs oracle = gate_brute_force<Eigen::Dynamic, Eigen::Dynamic>(terms, 2, Z, gamma);
+    ASSERT_GT(oracle.pair_count(), 10u);
+    for (std::size_t threads : {std::size_t{1}, std::size_t{2}, std::size_t{3}}) {
+      GatedPairs by_slot;
+      GatingWorkspace ws;
+      gate_indexed<Eigen::Dynamic, Eigen::Dynamic>(terms, 2, Z, gamma, threads, by_slot, ws,
+                                                   PairIndex::kSlot);
+      ASSERT_TRUE(by_slot.in_slots);
+      const auto& items = ws.grid.items();
+      ASSERT_EQ(ws.slot_z.size(), Z.size());
+      for (std::size_t s = 0; s < items.size(); ++s)
+        for (int k = 0; k < nz; ++k)
+          ASSERT_EQ(ws.slot_z[s * static_cast<std::size_t>(nz) + static_cast<std::size_t>(k)],
+                    Z(k, static_cast<Eigen::Index>(items[s])));
+      GatedPairs mapped = by_slot;
+      for (auto& z : mapped.z) z = items[z];
+      ASSERT_NE(mapped.z, by_slot.z);  // the slots are not the indices
+      expect_equal(oracle, mapped);
+    }
+  }
+  Rng rng2(22);
+  const auto terms = random_terms<4, 2>(rng2, 50, 2, 4, 2, 100.0);
+  const auto Z = random_measurements<2>(rng2, kIndexMeasurementsFrom - 1, 2, 100.0);
+  GatedPairs small;
+  GatingWorkspace ws;
+  gate_indexed<4, 2>(terms, 2, Z, chi2_inverse_cdf(0.999, 2), 1, small, ws, PairIndex::kSlot);
+  EXPECT_FALSE(small.in_slots);
+  expect_equal(gate_brute_force<4, 2>(terms, 2, Z, chi2_inverse_cdf(0.999, 2)), small);
+}
+
 // Under kIndexMeasurementsFrom measurements no grid is built: every component box-tests every
 // measurement. The same pairs as the brute force, in one, two and three dimensions, with a
 // component whose models are all invalid and one with a NaN predicted measurement.

@@ -25,8 +25,11 @@ using MeasurementColumns = Eigen::Matrix<double, NZ, Eigen::Dynamic>;
 struct GatedPairs {
   std::size_t models = 1;            // L
   std::vector<std::size_t> offsets;  // component j owns pairs offsets[j] .. offsets[j+1]-1
-  std::vector<std::uint32_t> z;      // measurement index of each pair
-  std::vector<double> log_q;         // L entries per pair: log N(z; eta^u, S^u)
+  // Each pair's measurement: its index, or with in_slots its slot in the gating grid's cell order
+  // (GatingWorkspace::slot_z). A component's pairs are in increasing measurement index either way.
+  std::vector<std::uint32_t> z;
+  std::vector<double> log_q;  // L entries per pair: log N(z; eta^u, S^u)
+  bool in_slots = false;
 
   std::size_t pair_count() const { return z.size(); }
   const double* log_q_of(std::size_t pair) const { return log_q.data() + pair * models; }
@@ -79,6 +82,7 @@ template <int NX, int NZ, class Terms>
 void gate_brute_force(const std::vector<Terms>& terms, std::size_t L, const MeasurementColumns<NZ>& Z,
                       double threshold, GatedPairs& out) {
   out.models = L;
+  out.in_slots = false;
   out.z.clear();
   out.log_q.clear();
   const std::size_t J = L == 0 ? 0 : terms.size() / L;
@@ -110,6 +114,11 @@ struct GatingWorkspace {
   // The coordinates again in the grid's cell order (grid.items()), so that a gate box's rows
   // are read in order.
   std::vector<double> slot_x, slot_y;
+  // The measurement columns in the same order (Z.rows() doubles per slot). Pairs that name their
+  // slot (PairIndex::kSlot) read them from here: the components come in spatial order, so their
+  // measurements then lie near each other in memory, where by index they lay anywhere in a scan
+  // far larger than the cache.
+  std::vector<double> slot_z;
   std::vector<PerChunk<GatedPairs>> parts;  // per chunk
   std::vector<std::size_t> pair_base;       // per chunk: its first pair in the joined list
 };
@@ -128,11 +137,18 @@ void index_measurements(const MeasurementColumns<NZ>& Z, GatingWorkspace& ws) {
   const auto& items = ws.grid.items();
   ws.slot_x.resize(M);
   ws.slot_y.resize(M);
+  const auto rows = static_cast<std::size_t>(Z.rows());
+  ws.slot_z.resize(M * rows);
   for (std::size_t s = 0; s < M; ++s) {
     ws.slot_x[s] = ws.x[items[s]];
     ws.slot_y[s] = Z.rows() > 1 ? ws.y[items[s]] : 0.0;
+    std::copy_n(Z.data() + items[s] * rows, rows, ws.slot_z.data() + s * rows);
   }
 }
+
+// What a gated pair records of its measurement (GatedPairs::z): its index in the scan, or its
+// slot in the gating grid's cell order when the grid is built (else still its index).
+enum class PairIndex { kMeasurement, kSlot };
 
 // The bounding box, on the first one or two measurement axes, of component j's gate: the ellipse
 // (z - eta)' S^-1 (z - eta) <= gamma lies within |z_k - eta_k| <= sqrt(gamma S_kk); the box is
@@ -169,20 +185,24 @@ GateBox gate_box(const Terms* t, std::size_t run_time_L, double threshold, bool 
 // The measurements of the cells the box meets are box-tested first, row by row in cell order and
 // without branches (whether one lies in the box is a coin toss); only those inside are scored,
 // in increasing measurement index with score_pair, so the pairs (and every number computed from
-// them) are exactly those of gate_brute_force.
+// them) are exactly those of gate_brute_force, each naming its measurement as `index` says.
 template <int NX, int NZ, class Terms>
 void gate_range_indexed(const std::vector<Terms>& terms, std::size_t L, const MeasurementColumns<NZ>& Z,
                         double threshold, const GatingWorkspace& ws, std::size_t first, std::size_t last,
-                        GatedPairs& out) {
+                        GatedPairs& out, PairIndex index = PairIndex::kMeasurement) {
   out.models = L;
+  out.in_slots = index == PairIndex::kSlot;
   out.z.clear();
   out.log_q.clear();
   out.offsets.assign(last - first + 1, 0);
-  thread_local std::vector<std::uint32_t> candidates;
+  // Each candidate as (measurement index) << 32 | slot: sorted, they are in index order, and each
+  // column is read from its slot.
+  thread_local std::vector<std::uint64_t> candidates;
   const bool two_d = Z.rows() > 1;
   const std::uint32_t* items = ws.grid.items().data();
   const double* xs = ws.slot_x.data();
   const double* ys = ws.slot_y.data();
+  const Eigen::Map<const MeasurementColumns<NZ>> slot_z(ws.slot_z.data(), Z.rows(), Z.cols());
   for (std::size_t j = first; j < last; ++j) {
     const GateBox box = gate_box(terms.data() + j * L, L, threshold, two_d);
     const GridIndex::CellRange cells =
@@ -190,19 +210,21 @@ void gate_range_indexed(const std::vector<Terms>& terms, std::size_t L, const Me
     std::size_t n = 0;
     ws.grid.for_each_row(cells, [&](std::size_t begin, std::size_t end) {
       if (candidates.size() < n + (end - begin)) candidates.resize(2 * (n + (end - begin)));
-      std::uint32_t* out_slot = candidates.data() + n;
+      std::uint64_t* out_slot = candidates.data() + n;
       std::size_t kept = 0;
       for (std::size_t s = begin; s < end; ++s) {
-        out_slot[kept] = items[s];
+        out_slot[kept] = std::uint64_t{items[s]} << 32 | s;
         kept += static_cast<std::size_t>(box.holds(xs[s], ys[s]));
       }
       n += kept;
     });
     std::sort(candidates.begin(), candidates.begin() + static_cast<std::ptrdiff_t>(n));
     for (std::size_t c = 0; c < n; ++c) {
-      const std::uint32_t i = candidates[c];
-      const MeasurementVector<NZ> z = Z.col(static_cast<Eigen::Index>(i));
-      score_pair<NX, NZ>(terms, j, L, z, threshold, i, out);
+      const auto slot = static_cast<std::uint32_t>(candidates[c]);
+      const MeasurementVector<NZ> z = slot_z.col(static_cast<Eigen::Index>(slot));
+      score_pair<NX, NZ>(terms, j, L, z, threshold,
+                         index == PairIndex::kSlot ? slot : static_cast<std::uint32_t>(candidates[c] >> 32),
+                         out);
     }
     out.offsets[j - first + 1] = out.z.size();
   }
@@ -220,6 +242,7 @@ void gate_scanned_models(const std::vector<Terms>& terms, std::size_t run_time_L
                          const MeasurementColumns<NZ>& Z, double threshold, GatedPairs& out) {
   const std::size_t L = LS > 0 ? LS : run_time_L;
   out.models = L;
+  out.in_slots = false;
   out.z.clear();
   out.log_q.clear();
   const std::size_t J = L == 0 ? 0 : terms.size() / L;
@@ -277,10 +300,13 @@ void gate_scanned(const std::vector<Terms>& terms, std::size_t L, const Measurem
 }
 
 // Indexed gating over all components, in `threads` chunks whose pair lists are joined in order:
-// the result equals gate_brute_force's for any thread count. Without a finite gate every pair counts.
+// the result equals gate_brute_force's for any thread count (with PairIndex::kSlot and
+// out.in_slots, once each slot is mapped to ws.grid.items()[slot]). Without a finite gate every
+// pair counts.
 template <int NX, int NZ, class Terms>
 void gate_indexed(const std::vector<Terms>& terms, std::size_t L, const MeasurementColumns<NZ>& Z,
-                  double threshold, std::size_t threads, GatedPairs& out, GatingWorkspace& ws) {
+                  double threshold, std::size_t threads, GatedPairs& out, GatingWorkspace& ws,
+                  PairIndex index = PairIndex::kMeasurement) {
   if (!std::isfinite(threshold) || Z.rows() == 0)
     return gate_brute_force<NX, NZ>(terms, L, Z, threshold, out);
   // A few measurements are tested faster one by one than looked up (the paper's scan has 13).
@@ -289,10 +315,10 @@ void gate_indexed(const std::vector<Terms>& terms, std::size_t L, const Measurem
   const std::size_t J = L == 0 ? 0 : terms.size() / L;
   index_measurements<NZ>(Z, ws);
   const ChunkPlan plan = chunk_plan(J, threads);
-  if (plan.chunks == 1) return gate_range_indexed<NX, NZ>(terms, L, Z, threshold, ws, 0, J, out);
+  if (plan.chunks == 1) return gate_range_indexed<NX, NZ>(terms, L, Z, threshold, ws, 0, J, out, index);
   ws.parts.resize(plan.chunks);
   parallel_chunks(J, plan, [&](std::size_t c, std::size_t first, std::size_t last) {
-    gate_range_indexed<NX, NZ>(terms, L, Z, threshold, ws, first, last, ws.parts[c].value);
+    gate_range_indexed<NX, NZ>(terms, L, Z, threshold, ws, first, last, ws.parts[c].value, index);
   });
   // Join the chunks' pair lists in order, each chunk copying its own share.
   ws.pair_base.resize(plan.chunks + 1);
@@ -300,6 +326,7 @@ void gate_indexed(const std::vector<Terms>& terms, std::size_t L, const Measurem
   for (std::size_t c = 0; c < plan.chunks; ++c)
     ws.pair_base[c + 1] = ws.pair_base[c] + ws.parts[c].value.z.size();
   out.models = L;
+  out.in_slots = index == PairIndex::kSlot;
   out.z.resize(ws.pair_base.back());
   out.log_q.resize(ws.pair_base.back() * L);
   out.offsets.resize(J + 1);

@@ -175,7 +175,11 @@ class GmPhdEngine {
     if (model_.brute_force)
       gate_brute_force<NX, NZ>(terms_, L, Z, model_.gate_threshold, pairs_);
     else
-      gate_indexed<NX, NZ>(terms_, L, Z, model_.gate_threshold, model_.threads, pairs_, gating_);
+      gate_indexed<NX, NZ>(terms_, L, Z, model_.gate_threshold, model_.threads, pairs_, gating_,
+                           PairIndex::kSlot);
+    // The columns the pairs name (pairs_.z), for the normalisers and the emit step.
+    const GatedColumns gated_Z = pairs_.in_slots ? GatedColumns(gating_.slot_z.data(), Z.rows(), Z.cols())
+                                                 : GatedColumns(Z.data(), Z.rows(), Z.cols());
 
     const auto M = static_cast<std::size_t>(Z.cols());
     if (rule_ == GmUpdateRule::kImf) {
@@ -200,7 +204,7 @@ class GmPhdEngine {
     if (plan.chunks == 1) {
       if (next_.capacity() < last_updated_size_) next_.reserve(last_updated_size_ + last_updated_size_ / 4);
       Appender out(next_);
-      emit_updated_for_models(Z, 0, J, scratch_, out);
+      emit_updated_for_models(gated_Z, 0, J, scratch_, out);
       out.finish();
     } else {
       // Every chunk writes into its own part (kept between scans, so they stop growing); the
@@ -210,7 +214,7 @@ class GmPhdEngine {
       chunk_scratch_.resize(plan.chunks);
       parallel_chunks(J, plan, [&](std::size_t part, std::size_t first, std::size_t last) {
         Appender out(parts_[part].value);
-        emit_updated_for_models(Z, first, last, chunk_scratch_[part].value, out);
+        emit_updated_for_models(gated_Z, first, last, chunk_scratch_[part].value, out);
         out.finish();
       });
       part_base_.resize(plan.chunks + 1);
@@ -269,6 +273,9 @@ class GmPhdEngine {
   }
 
  private:
+  // The scan's measurement columns, in the order the gated pairs name them (GatedPairs::in_slots).
+  using GatedColumns = Eigen::Map<const MeasurementColumns<NZ>>;
+
   // The components extract() reports, as (weight, index) pairs, heaviest first and ties by index:
   // sorting them reads no component, and the index makes the order strict.
   std::vector<std::pair<double, std::size_t>> reported() const {
@@ -466,8 +473,8 @@ class GmPhdEngine {
   // emit_updated with the model count fixed at compile time for two models (the paper's fitted
   // noise), so that its per-model loops unroll and their terms stay in registers; the same
   // operations in the same order as with a run-time count.
-  void emit_updated_for_models(const MeasurementColumns<NZ>& Z, std::size_t first, std::size_t last,
-                               EmitScratch& s, Appender& out) const {
+  void emit_updated_for_models(const GatedColumns& Z, std::size_t first, std::size_t last, EmitScratch& s,
+                               Appender& out) const {
     if (model_.noise.size() == 2)
       emit_updated<2>(Z, first, last, s, out);
     else
@@ -485,8 +492,8 @@ class GmPhdEngine {
 
   // The updated components of predicted components first..last-1, in order, added to out.
   template <std::size_t LS>
-  IMFPHD_FLATTEN void emit_updated(const MeasurementColumns<NZ>& Z, std::size_t first, std::size_t last,
-                                   EmitScratch& s, Appender& out) const {
+  IMFPHD_FLATTEN void emit_updated(const GatedColumns& Z, std::size_t first, std::size_t last, EmitScratch& s,
+                                   Appender& out) const {
     const std::size_t L = model_count<LS>();
     const double T = model_.reduction.prune_threshold;
     s.gains.resize(L);
@@ -602,7 +609,7 @@ class GmPhdEngine {
   }
 
   // Section 4 (and section 2 when L = 1): one term per gated (measurement, model).
-  void emit_mixture(const MeasurementColumns<NZ>& Z, std::size_t j, std::size_t p0, std::size_t p1,
+  void emit_mixture(const GatedColumns& Z, std::size_t j, std::size_t p0, std::size_t p1,
                     const EmitScratch& s, Appender& out) const {
     const std::size_t L = model_.noise.size();
     const double T = model_.reduction.prune_threshold;
@@ -626,7 +633,7 @@ class GmPhdEngine {
 
   // Section 3 steps 3-5: one fused term per gated measurement.
   template <std::size_t LS>
-  IMFPHD_FLATTEN void emit_imf(const MeasurementColumns<NZ>& Z, std::size_t j, std::size_t p0, std::size_t p1,
+  IMFPHD_FLATTEN void emit_imf(const GatedColumns& Z, std::size_t j, std::size_t p0, std::size_t p1,
                                EmitScratch& s, Appender& out) const {
     const std::size_t L = model_count<LS>();
     const double T = model_.reduction.prune_threshold;
