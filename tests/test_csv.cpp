@@ -99,6 +99,29 @@ TEST(CsvReader, EmptyFieldsAreKept) {
   EXPECT_EQ(rows[0].columns, (std::vector<std::size_t>{1, 3, 4, 6}));
 }
 
+TEST(CsvReader, QuotedFieldsAreUnquotedWithTheirCommasAndDoubledQuotes) {
+  // As spreadsheets and CSV libraries quote: every field, or only those that need it.
+  const auto rows = read_all("\"k\",\"x\" , \"a,b\"\n\"1\",\" 2 \",\"say \"\"hi\"\"\"\n\"\",3,\"\"\n");
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_EQ(rows[0].fields, (std::vector<std::string>{"k", "x", "a,b"}));
+  EXPECT_EQ(rows[0].columns, (std::vector<std::size_t>{1, 5, 11}));  // at the opening quotes
+  EXPECT_EQ(rows[0].end_column, 16u);
+  EXPECT_EQ(rows[1].fields, (std::vector<std::string>{"1", " 2 ", "say \"hi\""}));
+  EXPECT_EQ(rows[2].fields, (std::vector<std::string>{"", "3", ""}));
+  EXPECT_EQ(rows[2].columns, (std::vector<std::size_t>{1, 4, 6}));
+}
+
+TEST(CsvReader, RejectsAnUnclosedQuoteAndTextAfterAClosingQuote) {
+  const ParseError open = parse_error_of([] { read_all("k,x\n1,\"2\n"); });
+  EXPECT_EQ(open.where().line, 2u);
+  EXPECT_EQ(open.where().column, 3u);
+  EXPECT_TRUE(contains(open.message(), "not closed"));
+  const ParseError after = parse_error_of([] { read_all("k,x\n1,\"2\"5\n"); });
+  EXPECT_EQ(after.where().line, 2u);
+  EXPECT_EQ(after.where().column, 6u);
+  EXPECT_TRUE(contains(after.message(), "after the closing quote"));
+}
+
 TEST(CsvReader, ColumnsCountUtf8CharactersNotBytes) {
   const auto rows = read_all("\xC3\xA9t\xC3\xA9,x\n");  // "été,x"
   ASSERT_EQ(rows.size(), 1u);

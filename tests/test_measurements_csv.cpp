@@ -79,6 +79,12 @@ TEST(MeasurementsCsv, ReadsColumnsInAnyOrderWithBomAndCrlf) {
   EXPECT_EQ(history.at(1), (Matrix(2, 2) << 1, 3, 2, 4).finished());
 }
 
+TEST(MeasurementsCsv, ReadsAFileWhoseFieldsAreAllQuoted) {
+  // pandas' to_csv(quoting=csv.QUOTE_ALL) and spreadsheet exports write this.
+  const MeasurementHistory history = read_text("\"k\",\"x\",\"y\"\n\"1\",\"1\",\"2\"\n1,3,\"4\"\n", 1);
+  EXPECT_EQ(history.at(1), (Matrix(2, 2) << 1, 3, 2, 4).finished());
+}
+
 TEST(MeasurementsCsv, MalformedInputNamesLineColumnAndProblem) {
   struct BadCase {
     std::string name, text;

@@ -104,22 +104,47 @@ bool CsvReader::next(CsvRow& row) {
   row.columns.clear();
   std::size_t column = 1;  // character column of line[pos]
   std::size_t pos = 0;
+  const auto advance_to = [&](std::size_t to) {  // moves pos (and column) forward to `to`
+    column += character_count(std::string_view(line).substr(pos, to - pos));
+    pos = to;
+  };
   for (;;) {
-    std::size_t end = line.find(',', pos);
-    if (end == std::string::npos) end = line.size();
-    std::size_t first = pos;
-    while (first < end && is_blank(line[first])) {
-      ++first;
-      ++column;
-    }
-    std::size_t last = end;
-    while (last > first && is_blank(line[last - 1])) --last;
-    row.fields.emplace_back(line, first, last - first);
+    while (pos < line.size() && is_blank(line[pos])) advance_to(pos + 1);
     row.columns.push_back(column);
-    column += character_count(std::string_view(line).substr(first, end - first));
-    if (end == line.size()) break;
-    pos = end + 1;
-    ++column;  // the comma
+    if (pos < line.size() && line[pos] == '"') {
+      // A quoted field (as spreadsheets and CSV libraries write them): its text is kept as it
+      // is between the quotes, "" stands for one quote, and only blanks may follow the closing
+      // quote before the comma. A field cannot span lines: the formats hold numbers and names.
+      const std::size_t opening_column = column;
+      advance_to(pos + 1);
+      std::string text;
+      for (;;) {
+        const std::size_t quote = line.find('"', pos);
+        if (quote == std::string::npos)
+          fail(row.line, opening_column, "quoted field not closed on its line (a '\"' is missing)");
+        text.append(line, pos, quote - pos);
+        advance_to(quote + 1);
+        if (pos < line.size() && line[pos] == '"') {
+          text.push_back('"');
+          advance_to(pos + 1);
+          continue;
+        }
+        break;
+      }
+      while (pos < line.size() && is_blank(line[pos])) advance_to(pos + 1);
+      if (pos < line.size() && line[pos] != ',')
+        fail(row.line, column, "unexpected text after the closing quote of a quoted field");
+      row.fields.push_back(std::move(text));
+    } else {
+      std::size_t end = line.find(',', pos);
+      if (end == std::string::npos) end = line.size();
+      std::size_t last = end;
+      while (last > pos && is_blank(line[last - 1])) --last;
+      row.fields.emplace_back(line, pos, last - pos);
+      advance_to(end);
+    }
+    if (pos == line.size()) break;
+    advance_to(pos + 1);  // the comma
   }
   row.end_column = column;
   return true;

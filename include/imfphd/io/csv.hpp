@@ -1,8 +1,9 @@
 #pragma once
 // A small CSV tokenizer shared by the truth, measurement and estimate readers
-// (INTERFACES.md "Files"): comma separated, no quoting (the formats hold numbers only),
-// '.' decimal point, one header line. It reads with a bounded line buffer, so a
-// corrupt multi-gigabyte "line" is rejected after max_line_bytes instead of being loaded.
+// (INTERFACES.md "Files"): comma separated, '.' decimal point, one header line; a field may be
+// quoted (RFC 4180, on one line: "" inside stands for one quote), as other tools often write. It reads with a
+// bounded line buffer, so a corrupt multi-gigabyte "line" is rejected after max_line_bytes instead of being
+// loaded.
 //
 // Accepted: a UTF-8 byte order mark at the start, CRLF or LF line ends, blank lines
 // (skipped, anywhere), spaces and tabs around fields.
@@ -25,8 +26,8 @@ namespace imfphd {
 // One non-blank line split at commas.
 struct CsvRow {
   std::size_t line = 0;              // 1-based line number in the source
-  std::vector<std::string> fields;   // trimmed field texts
-  std::vector<std::size_t> columns;  // 1-based character column where each field starts
+  std::vector<std::string> fields;   // field texts: trimmed, or as written between their quotes
+  std::vector<std::size_t> columns;  // 1-based character column where each field starts (its quote)
   std::size_t end_column = 1;        // column just past the last character of the line
 
   std::size_t size() const { return fields.size(); }
