@@ -93,15 +93,18 @@ TEST_F(AtomicFile, FailedStreamIsReportedAndOldFileKept) {
   EXPECT_EQ(entries(), std::vector<std::string>{"out.csv"});
 }
 
-TEST_F(AtomicFile, MissingDirectoryIsAnErrorNamingThePath) {
-  const fs::path path = dir_ / "no_such_dir" / "out.csv";
-  try {
-    write_file_atomically(path, std::string("x"));
-    FAIL() << "expected std::runtime_error";
-  } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find(path.string()), std::string::npos) << e.what();
-  }
-  EXPECT_FALSE(fs::exists(dir_ / "no_such_dir"));
+TEST_F(AtomicFile, MissingFoldersAreCreatedAndRemovedAgainWhenTheWriteFails) {
+  // As for a command's staged outputs: `track --out new/est.csv` makes new/, as `run --out` does.
+  const fs::path path = dir_ / "new" / "deeper" / "out.csv";
+  write_file_atomically(path, std::string("x\n"));
+  EXPECT_EQ(content_of(path), "x\n");
+  EXPECT_EQ(entries(), std::vector<std::string>{"new"});
+
+  const fs::path failing = dir_ / "other" / "deeper" / "out.csv";
+  EXPECT_THROW(write_file_atomically(failing, [](std::ostream&) { throw std::runtime_error("no"); }),
+               std::runtime_error);
+  EXPECT_FALSE(fs::exists(dir_ / "other"));
+  EXPECT_EQ(entries(), std::vector<std::string>{"new"});
 }
 
 TEST_F(AtomicFile, DirectoryAtThePathIsAnError) {

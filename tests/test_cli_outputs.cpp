@@ -164,6 +164,28 @@ TEST(CliOutputs, NotesGoToStderrOnlyWhenItIsATerminal) {
   EXPECT_NE(tradeoff.find("every 2::1 using 1:2:3 with labels offset 0,-1"), std::string::npos) << tradeoff;
 }
 
+// A world with nothing in it (no target, no birth, no clutter: all allowed) still gets every
+// figure: gnuplot cannot autoscale a plot without a point, so such a plot is given its axes.
+TEST(CliOutputs, AnEmptyWorldStillGetsEveryFigure) {
+  if (!have_gnuplot()) GTEST_SKIP() << "gnuplot is not on PATH: no figures to check";
+  const auto dir = scratch_dir("outputs-empty-world");
+  std::string text = read_text(quick_scenario(dir));
+  for (const std::string block : {"[[birth]]", "[[target]]"})
+    for (auto pos = text.find(block); pos != std::string::npos; pos = text.find(block))
+      text.erase(pos, text.find("\n\n", pos) + 2 - pos);
+  text = replaced(text, "scans = 100", "target = []\nbirth = []\nscans = 3");
+  text = replaced(text, "rate = 10.0", "rate = 0.0");
+  write_text(dir / "empty.toml", text);
+  const auto r = run_cli("run --scenario " + (dir / "empty.toml").string() +
+                             " --runs 2 --filters gmphd-nominal,imf-gmphd --out " + (dir / "run").string(),
+                         dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(r.err, "");
+  for (const char* figure : {"trajectories", "estimates", "ospa", "cardinality", "tradeoff"})
+    EXPECT_TRUE(fs::is_regular_file(dir / "run" / "figures" / (std::string(figure) + ".png"))) << figure;
+  EXPECT_NE(read_text(dir / "run" / "figures" / "estimates.gp").find("set xrange [0:1]"), std::string::npos);
+}
+
 TEST(CliOutputs, SimulateThenTrackReproducesRunsFirstRunForEveryFilter) {
   const auto dir = scratch_dir("outputs-reproduce");
   const fs::path scenario = quick_scenario(dir);
@@ -180,13 +202,21 @@ TEST(CliOutputs, SimulateThenTrackReproducesRunsFirstRunForEveryFilter) {
     ASSERT_EQ(r.status, 0) << r.err;
     EXPECT_EQ(read_text(est), read_text(dir / "run" / "first_run" / filter / "est.csv")) << filter;
   }
-  // --run defaults to 0; another run index draws other particles.
+  // --run defaults to 0; another run index draws other particles. A folder --out names that does
+  // not exist yet is made, by track and eval as by run and simulate.
   ASSERT_EQ(run_cli("track" + s + " --filter smc-phd --meas " + (dir / "sim" / "meas.csv").string() +
-                        " --out " + (dir / "default.csv").string(),
+                        " --out " + (dir / "made" / "default.csv").string(),
                     dir)
                 .status,
             0);
-  EXPECT_EQ(read_text(dir / "default.csv"), read_text(dir / "smc-phd.csv"));
+  EXPECT_EQ(read_text(dir / "made" / "default.csv"), read_text(dir / "smc-phd.csv"));
+  ASSERT_EQ(
+      run_cli("eval --truth " + (dir / "sim" / "truth.csv").string() + " --est " +
+                  (dir / "made" / "default.csv").string() + " --out " + (dir / "made2" / "m.csv").string(),
+              dir)
+          .status,
+      0);
+  EXPECT_TRUE(fs::is_regular_file(dir / "made2" / "m.csv"));
   ASSERT_EQ(run_cli("track" + s + " --run 1 --filter smc-phd --meas " + (dir / "sim" / "meas.csv").string() +
                         " --out " + (dir / "run1.csv").string(),
                     dir)

@@ -185,7 +185,9 @@ void add_run_command(CLI::App& app) {
       drawn.note = "--no-figures was given; the data and scripts are in figures/";
     } else {
       drawn = render_figures(figures);
-      if (!drawn.drawn) std::cerr << "imfphd: figures skipped: " << drawn.note << '\n';
+      if (!drawn.drawn)
+        std::cerr << "imfphd: " << (drawn.images.empty() ? "figures skipped: " : "some figures not drawn: ")
+                  << drawn.note << '\n';
     }
     context.figures = drawn.drawn;
     context.figures_note = drawn.note;

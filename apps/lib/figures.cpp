@@ -67,6 +67,31 @@ std::string estimates_dat(const EstimateHistory& estimates, FilterKind kind) {
   return text;
 }
 
+// Fixed axes for a position figure that would have no point to draw (gnuplot cannot autoscale
+// nothing and fails): the measurements' extent when there are any, else the unit square. Empty
+// when the figure has points of its own.
+std::string ranges_when_empty(bool has_points, const MeasurementHistory& measurements) {
+  if (has_points) return "";
+  double lo[2] = {0.0, 0.0}, hi[2] = {1.0, 1.0};
+  bool any = false;
+  for (int k = 1; k <= measurements.scan_count(); ++k) {
+    const MeasurementSet& Z = measurements.at(k);
+    for (Eigen::Index j = 0; j < Z.cols() && Z.rows() >= 2; ++j)
+      for (int a = 0; a < 2; ++a) {
+        lo[a] = any ? std::min(lo[a], Z(a, j)) : Z(a, j);
+        hi[a] = any ? std::max(hi[a], Z(a, j)) : Z(a, j);
+      }
+    any = any || (Z.rows() >= 2 && Z.cols() > 0);
+  }
+  std::ostringstream out;
+  out << std::setprecision(9);
+  for (int a = 0; a < 2; ++a) {
+    const double margin = hi[a] > lo[a] ? 0.0 : 1.0;  // a single point still needs a range
+    out << "set " << (a == 0 ? "x" : "y") << "range [" << lo[a] - margin << ":" << hi[a] + margin << "]\n";
+  }
+  return out.str();
+}
+
 // k, then one column per filter (and `true` first for the cardinality).
 std::string per_scan_dat(const ExperimentResult& result, bool cardinality) {
   std::string text = "# k";
@@ -167,6 +192,16 @@ std::string first_lines(const std::string& text, std::size_t count) {
   return out;
 }
 
+// The lines of gnuplot's messages that are not warnings (its errors, and the command they point at).
+std::string errors_of(const std::string& text) {
+  std::istringstream lines(text);
+  std::string out;
+  for (std::string line; std::getline(lines, line);)
+    if (line.find("warning:") == std::string::npos && line.find("Warning:") == std::string::npos)
+      out += line + "\n";
+  return out;
+}
+
 // The tradeoff figure's x axis (ms per scan): logarithmic when every time is positive, with a range
 // of a factor 2 either side when all times are equal (gnuplot cannot autoscale a single x value).
 std::string tradeoff_x_axis(const ExperimentResult& result) {
@@ -239,18 +274,24 @@ FigureFiles experiment_figures(const ExperimentResult& result) {
   add("meas.dat", measurements_dat(result.first_run.measurements));
   add("ospa.dat", per_scan_dat(result, false));
   add("cardinality.dat", per_scan_dat(result, true));
+  bool any_truth = false, any_measurement = false;
+  for (int k = 1; k <= result.first_run.truth.scan_count(); ++k)
+    any_truth = any_truth || !result.first_run.truth.at(k).empty();
+  for (int k = 1; k <= result.first_run.measurements.scan_count(); ++k)
+    any_measurement = any_measurement || result.first_run.measurements.at(k).cols() > 0;
 
   const std::string truth_plot =
       "'truth.dat' using 2:3 with lines lw 2 lc rgb \"black\" title \"true trajectories\", "
       "'truth.dat' every ::0::0 using 2:3 with points pt 7 ps 1.2 lc rgb \"black\" "
       "title \"birth\"";
   add("trajectories.gp",
-      gnuplot_script(
-          "trajectories", "true trajectories with the measurements of the first run",
-          "set title \"True trajectories and the measurements of run 1\"\n"
-          "set xlabel \"x\"\nset ylabel \"y\"\nset size ratio -1\n"
-          "plot 'meas.dat' using 2:3 with points pt 7 ps 0.3 lc rgb \"#9e9e9e\" title \"measurements\", " +
-              truth_plot + "\n"));
+      gnuplot_script("trajectories", "true trajectories with the measurements of the first run",
+                     "set title \"True trajectories and the measurements of run 1\"\n"
+                     "set xlabel \"x\"\nset ylabel \"y\"\nset size ratio -1\n" +
+                         ranges_when_empty(any_truth || any_measurement, result.first_run.measurements) +
+                         "plot 'meas.dat' using 2:3 with points pt 7 ps 0.3 lc rgb \"#9e9e9e\" title "
+                         "\"measurements\", " +
+                         truth_plot + "\n"));
 
   figures.names = {"trajectories"};
   if (!result.filters.empty()) {
@@ -260,13 +301,17 @@ FigureFiles experiment_figures(const ExperimentResult& result) {
       if (f.kind == FilterKind::kImfGmPhd) shown = &f;
     const std::string name(filter_name(shown->kind));
     add("estimates.dat", estimates_dat(shown->first_run_estimates, shown->kind));
+    bool any_estimate = false;
+    for (int k = 1; k <= shown->first_run_estimates.scan_count(); ++k)
+      any_estimate = any_estimate || !shown->first_run_estimates.at(k).empty();
     add("estimates.gp",
         gnuplot_script("estimates", name + " position estimates over the truth (first run)",
                        "set title \"" + name +
                            " position estimates, run 1\"\n"
-                           "set xlabel \"x\"\nset ylabel \"y\"\nset size ratio -1\n"
-                           "plot " +
-                           truth_plot + ", 'estimates.dat' using 2:3 with points pt 6 ps 0.9 lc rgb \"" +
+                           "set xlabel \"x\"\nset ylabel \"y\"\nset size ratio -1\n" +
+                           ranges_when_empty(any_truth || any_estimate, result.first_run.measurements) +
+                           "plot " + truth_plot +
+                           ", 'estimates.dat' using 2:3 with points pt 6 ps 0.9 lc rgb \"" +
                            filter_colour(0) + "\" title \"" + name + " estimates\"\n"));
     std::string ospa = "set title \"Mean OSPA per scan over " + std::to_string(result.runs_completed) +
                        " runs (c = " + short_number(result.metrics.c) +
@@ -346,21 +391,33 @@ FigureOutcome render_figures(const FigureFiles& figures) {
     if (!out.flush()) throw std::runtime_error("cannot write " + (scratch.path() / name).string());
   }
   const fs::path log = scratch.path() / "gnuplot.err";
+  std::vector<std::string> failed;
   for (const std::string& name : figures.names) {
     const int status = run_in(scratch.path(), *gnuplot, {name + ".gp"}, log);
     std::error_code ec;
     if (status != 0 || !fs::is_regular_file(scratch.path() / (name + ".png"), ec) ||
         !fs::is_regular_file(scratch.path() / (name + ".svg"), ec)) {
-      outcome.note = "gnuplot failed on " + name + ".gp";
-      const std::string messages = first_lines(read_all(log), 3);
-      if (!messages.empty()) outcome.note += ": " + messages;
-      outcome.images.clear();
-      return outcome;
+      // One figure that cannot be drawn does not cost the others theirs; the note tells of the
+      // first failure, with gnuplot's error (its warnings only when it gave no error line).
+      if (failed.empty()) {
+        const std::string text = read_all(log);
+        std::string messages = first_lines(errors_of(text), 3);
+        if (messages.empty()) messages = first_lines(text, 3);
+        outcome.note = "gnuplot failed on " + name + ".gp";
+        if (!messages.empty()) outcome.note += ": " + messages;
+      }
+      failed.push_back(name);
+      continue;
     }
     for (const char* extension : {".png", ".svg"})
       outcome.images.emplace_back(name + extension, read_all(scratch.path() / (name + extension)));
   }
-  outcome.drawn = true;
+  if (failed.size() > 1) {
+    outcome.note += " (not drawn:";
+    for (const std::string& name : failed) outcome.note += " " + name;
+    outcome.note += ")";
+  }
+  outcome.drawn = failed.empty();
   return outcome;
 }
 

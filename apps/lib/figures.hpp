@@ -24,7 +24,7 @@ struct FigureFiles {
 struct FigureOutcome {
   bool drawn = false;  // every PNG and SVG was rendered
   std::string note;    // what went wrong when not (with gnuplot's own messages when it failed)
-  std::vector<std::pair<std::string, std::string>> images;  // file name, content; empty when not drawn
+  std::vector<std::pair<std::string, std::string>> images;  // file name, content: the figures drawn
 };
 
 // The executable `name` found on PATH, if any.

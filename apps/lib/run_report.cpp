@@ -234,7 +234,7 @@ std::string summary_markdown(const Scenario& scenario, const ExperimentResult& r
            "re-render with "
            "`cd figures && gnuplot ospa.gp`.\n";
   } else {
-    out << "Not drawn: " << context.figures_note << "\n";
+    out << "Not all drawn: " << context.figures_note << "\n";
   }
   return out.str();
 }

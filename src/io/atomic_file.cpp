@@ -110,15 +110,11 @@ fs::path write_temporary(const fs::path& path, const std::function<void(std::ost
 }  // namespace
 
 void write_file_atomically(const fs::path& path, const std::function<void(std::ostream&)>& write) {
-  check_target(path);
-  const fs::path temporary = write_temporary(path, write);
-  if (::rename(temporary.c_str(), path.c_str()) != 0) {
-    const int error = errno;
-    std::error_code ignored;
-    fs::remove(temporary, ignored);
-    throw_io_error(path, "rename failed", error);
-  }
-  fsync_directory(path);
+  // One staged file: missing folders are created (and removed again if the write fails), as for
+  // a command's several outputs, so every command's --out may name a folder yet to be made.
+  StagedFiles staged;
+  staged.stage(path, write);
+  staged.commit();
 }
 
 void write_file_atomically(const fs::path& path, std::string_view content) {

@@ -11,8 +11,9 @@
 
 namespace imfphd {
 
-// Calls `write` with a stream to the temporary file, then renames it into place. If `write`
-// throws, its exception propagates after the temporary is removed. I/O failures throw
+// Calls `write` with a stream to the temporary file, then renames it into place, creating the
+// folders on the way that are missing. If `write` throws, its exception propagates after the
+// temporary (and any folder created for it) is removed. I/O failures throw
 // std::runtime_error naming `path`. A new file gets mode 0666 minus the umask; an existing
 // file keeps its permission bits.
 void write_file_atomically(const std::filesystem::path& path,
