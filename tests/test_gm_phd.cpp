@@ -3,6 +3,7 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "imfphd/core/error.hpp"
@@ -141,6 +142,22 @@ TEST(GmPhd, ExtractionGivesRoundedCopies) {
   }
   filter->set_intensity({a, b, c});
   EXPECT_EQ(filter->extract().size(), 3u);
+}
+
+// A weight that has run away gives a bounded number of copies, not one (lround of a weight past
+// 2^63 overflows) nor 1e8 copies of one mean; a weight of 37 still gives 37.
+TEST(GmPhd, ExtractionOfARunawayWeightIsBounded) {
+  TrackingModel model = single_target_model(0.9, 5.0);
+  auto filter = make_gm_filter(FilterKind::kGmPhdMatched, model);
+  for (const auto& [w, copies] : std::vector<std::pair<double, std::size_t>>{
+           {37.0, 37}, {1e8, 10000}, {7.8e294, 10000}, {std::numeric_limits<double>::max(), 10000}}) {
+    IntensityComponent a;
+    a.w = w;
+    a.m = Vector::Zero(4);
+    a.P = Matrix::Identity(4, 4);
+    filter->set_intensity({a});
+    EXPECT_EQ(filter->extract().size(), copies) << "w = " << w;
+  }
 }
 
 // A threshold below 0.5 reports each component above it at least once (docs/ALGORITHMS.md): as

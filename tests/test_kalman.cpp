@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <random>
 #include <vector>
 
@@ -68,6 +69,41 @@ TEST(KalmanUpdateTerms, AreInvalidWhenTheGainOrPosteriorIsNotFinite) {
   EXPECT_FALSE(posterior_overflows.valid);
   EXPECT_TRUE(posterior_overflows.K.allFinite());
   EXPECT_FALSE(posterior_overflows.P_post.allFinite());
+}
+
+// The fixed 2 x 2 closed form keeps far-out scales: its determinant of entries near 1e160 or
+// 1e-165 overflows or underflows, and the terms then come from S_00 and the Schur complement,
+// as the dynamic size's Cholesky factor gives them; a correlated S stays exact too, and an S
+// that is not positive definite stays invalid at any scale.
+TEST(KalmanInnovationTerms, TwoByTwoClosedFormHoldsAtScalesWhereItsDeterminantFails) {
+  MeasurementMatrix<2, 4> H = MeasurementMatrix<2, 4>::Zero();
+  H(0, 0) = H(1, 2) = 1.0;
+  const Matrix H_dynamic = H;
+  const MeasurementVector<2> mu = MeasurementVector<2>::Zero();
+  const StateVector<4> m = StateVector<4>::Zero();
+  StateCovariance<4> shape = StateCovariance<4>::Identity();
+  shape(0, 2) = shape(2, 0) = 0.6;  // correlated positions: S_01 != 0
+  for (const double scale : {1e-300, 1e-200, 1e-165, 1e-150, 1.0, 1e150, 1e160, 1e200, 1e300}) {
+    const StateCovariance<4> P = scale * shape;
+    const MeasurementCovariance<2> R = scale * MeasurementCovariance<2>::Identity();
+    const auto fixed = kalman_innovation_terms<4, 2>(m, P, H, mu, R);
+    const auto dynamic = kalman_innovation_terms<Eigen::Dynamic, Eigen::Dynamic>(
+        Vector(m), Matrix(P), H_dynamic, Vector(mu), Matrix(R));
+    ASSERT_TRUE(fixed.valid) << "scale " << scale;
+    ASSERT_TRUE(dynamic.valid) << "scale " << scale;
+    // log N(0; 0, S) = -log(2 pi) - log det S / 2, det S = scale^2 (2 2 - 0.6^2).
+    const double expected = -std::log(2.0 * std::numbers::pi) - std::log(scale) - 0.5 * std::log(4.0 - 0.36);
+    EXPECT_NEAR(fixed.log_norm, expected, 1e-12 * std::max(1.0, std::abs(expected))) << "scale " << scale;
+    EXPECT_NEAR(fixed.log_norm, dynamic.log_norm, 1e-12 * std::max(1.0, std::abs(expected)))
+        << "scale " << scale;
+    const Eigen::Matrix2d unit_inverse = (Eigen::Matrix2d() << 2.0, 0.6, 0.6, 2.0).finished().inverse();
+    EXPECT_LE((fixed.S_inv * scale - unit_inverse).norm(), 1e-13) << "scale " << scale;
+    EXPECT_LE((Matrix(dynamic.S_inv) * scale - Matrix(unit_inverse)).norm(), 1e-13) << "scale " << scale;
+
+    StateCovariance<4> not_pd = P;
+    not_pd(0, 2) = not_pd(2, 0) = 3.0 * scale;  // S = scale [[2, 3], [3, 2]]: det < 0
+    EXPECT_FALSE((kalman_innovation_terms<4, 2>(m, not_pd, H, mu, R).valid)) << "scale " << scale;
+  }
 }
 
 // A random symmetric positive definite n x n matrix with eigenvalues spread over `decades`.

@@ -253,14 +253,16 @@ class GmPhdEngine {
 
   // Every component with w above the threshold gives round(w) copies of its mean (Vo & Ma), and
   // at least one (a threshold below 0.5 would otherwise report nothing more; docs/ALGORITHMS.md),
-  // heaviest first (ties in mixture order), whatever order the mixture is kept in.
+  // heaviest first (ties in mixture order), whatever order the mixture is kept in. A weight that
+  // has run away (beyond kMaxCopiesPerComponent, where lround would also overflow) gives that many.
+  static constexpr double kMaxCopiesPerComponent = 10000.0;
   std::vector<TargetEstimate> extract() const {
     std::vector<std::pair<double, std::size_t>> fresh;
     const auto& order = reported_valid_ ? reported_ : (fresh = reported());
     std::vector<TargetEstimate> out;
     for (const auto& [w, j] : order) {
       const auto& c = components_[j];
-      const auto copies = std::max<long>(1, std::lround(w));
+      const auto copies = std::max<long>(1, std::lround(std::min(w, kMaxCopiesPerComponent)));
       for (long n = 0; n < copies; ++n) out.push_back({Vector(c.m), c.label, w});
     }
     return out;

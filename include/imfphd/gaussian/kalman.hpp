@@ -85,9 +85,22 @@ void complete_innovation_terms(InnovationTerms<NX, NZ>& t, MeasurementCovariance
   if constexpr (NZ == 2) {
     // Closed form: S is positive definite iff S_00 > 0 and det S > 0 (Sylvester's criterion).
     const double det = S(0, 0) * S(1, 1) - S(0, 1) * S(0, 1);
-    if (!(S(0, 0) > 0.0) || !(det > 0.0) || !std::isfinite(det)) return;
-    t.log_norm = -0.5 * (2.0 * kLogTwoPi + std::log(det));
-    t.S_inv << S(1, 1) / det, -S(0, 1) / det, -S(0, 1) / det, S(0, 0) / det;
+    if (S(0, 0) > 0.0 && det >= std::numeric_limits<double>::min() && std::isfinite(det)) {
+      t.log_norm = -0.5 * (2.0 * kLogTwoPi + std::log(det));
+      t.S_inv << S(1, 1) / det, -S(0, 1) / det, -S(0, 1) / det, S(0, 0) / det;
+      t.valid = all_finite(t.S_inv) && std::isfinite(t.log_norm);
+      return;
+    }
+    // The determinant overflowed or underflowed (entries beyond about 1e154, or below about
+    // 1e-154), or S is not positive definite. Factored as S_00 times the Schur complement
+    // s = S_11 - S_01^2 / S_00, nothing is squared: S is positive definite iff both are positive,
+    // log det S = log S_00 + log s, and the inverse follows from r = S_01 / S_00.
+    if (!(S(0, 0) > 0.0)) return;
+    const double r = S(0, 1) / S(0, 0);
+    const double schur = S(1, 1) - r * S(0, 1);
+    if (!(schur > 0.0)) return;
+    t.log_norm = -0.5 * (2.0 * kLogTwoPi + std::log(S(0, 0)) + std::log(schur));
+    t.S_inv << 1.0 / S(0, 0) + r * (r / schur), -r / schur, -r / schur, 1.0 / schur;
     t.valid = all_finite(t.S_inv) && std::isfinite(t.log_norm);
     return;
   }
