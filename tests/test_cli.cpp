@@ -185,7 +185,7 @@ TEST(Cli, FitNoiseSaysWhenAFitKeptFewerComponentsThanItsLine) {
   write_text(dir / "s.csv", "x\n-0.155\n-0.532\n1.030\n0.907\n0.412\n-0.977\n0.288\n0.211\n");
   const auto r = run_cli("fit-noise " + (dir / "s.csv").string(), dir);
   ASSERT_EQ(r.status, 0) << r.err;
-  EXPECT_NE(r.out.find("# BIC with 1 components: "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("# BIC with 1 component: "), std::string::npos) << r.out;
   const auto line_of = [&](std::size_t L) {
     const auto at = r.out.find("# BIC with " + std::to_string(L) + " components: ");
     return at == std::string::npos ? std::string() : r.out.substr(at, r.out.find('\n', at) - at);

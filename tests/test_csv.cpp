@@ -180,6 +180,9 @@ TEST(CsvReader, RejectsBadDoublesAtTheirColumnQuotingTheText) {
       {"1e400", "number out of the range of double in column 'px': '1e400'"},
       {"-1e400", "number out of the range of double"},
       {"", "empty value in column 'px'"},
+      // A stray carriage return or other control character is shown, not printed raw.
+      {"3\r4", "not a number in column 'px': '3\\r4'"},
+      {"3\x01", "not a number in column 'px': '3\\x01'"},
   };
   for (const auto& c : cases) {
     const auto rows = read_all("9,  " + c.text + "\n");

@@ -24,7 +24,7 @@ struct BenchOptions {
   std::uint64_t seed = 1;
   double min_time = TiledBenchOptions{}.min_seconds;
   std::string out;
-  bool figure = true;
+  bool no_figure = false;
   bool phases = false;
 };
 
@@ -119,7 +119,7 @@ void add_bench_command(CLI::App& app) {
       ->check(number_in(0.0, true, 3600.0));
   cmd->add_option("--out", opts->out, "Write the rows as JSON to this file (and the figure next to it)")
       ->check(non_empty_path());
-  cmd->add_flag("!--no-figure", opts->figure, "Do not draw the time-per-scan figure");
+  cmd->add_flag("--no-figure", opts->no_figure, "Do not draw the time-per-scan figure");
   cmd->add_flag("--phases", opts->phases,
                 "Also time each step of a scan (predict, update, reduce, extract): median ms per scan of "
                 "each, as columns of the table and ms_<step>_median keys of the JSON");
@@ -139,7 +139,7 @@ void add_bench_command(CLI::App& app) {
     const std::filesystem::path dir = out.parent_path().empty() ? "." : out.parent_path();
     if (!opts->out.empty()) {
       check_output_file(out);
-      if (opts->figure)
+      if (!opts->no_figure)
         for (const char* name : {"bench.dat", "bench.gp", "bench.png", "bench.svg"}) {
           if (out.filename() == name)
             throw CLI::ValidationError("--out",
@@ -155,7 +155,7 @@ void add_bench_command(CLI::App& app) {
     // The JSON and the figure's files are replaced together.
     StagedFiles files;
     files.stage(out, rows_json(rows));
-    if (opts->figure) {
+    if (!opts->no_figure) {
       const FigureFiles figure = bench_figure(rows, filters);
       const FigureOutcome outcome = render_figures(figure);
       stage_figures(files, dir, figure, outcome);

@@ -200,8 +200,8 @@ void add_run_command(CLI::App& app) {
       std::cerr << "imfphd: warning: cannot remove the earlier run's " << failure << '\n';
 
     print_table(result);
-    std::cout << result.runs_completed << " runs, " << std::fixed << std::setprecision(1)
-              << context.wall_seconds << " s on " << context.threads << " threads; results in "
+    std::cout << counted(result.runs_completed, "run") << ", " << std::fixed << std::setprecision(1)
+              << context.wall_seconds << " s on " << counted(context.threads, "thread") << "; results in "
               << dir.string() << '\n'
               << std::defaultfloat;
     if (result.cancelled) {

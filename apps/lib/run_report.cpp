@@ -111,7 +111,7 @@ std::string per_scan_csv(const FilterSummary& summary) {
 void write_bic_lines(std::ostream& out, const MixtureFit& fit) {
   for (std::size_t e = 0; e < fit.bic_by_components.size(); ++e) {
     const auto& [L, bic] = fit.bic_by_components[e];
-    out << "# BIC with " << L << " components: " << bic;
+    out << "# BIC with " << counted(L, "component") << ": " << bic;
     const std::size_t kept = e < fit.kept_by_components.size() ? fit.kept_by_components[e] : L;
     if (kept < L) out << " (the fit kept " << kept << ": the others lost their support)";
     out << "\n";
@@ -190,8 +190,8 @@ std::string summary_markdown(const Scenario& scenario, const ExperimentResult& r
   out << "- Monte Carlo runs: " << result.runs_completed << " (seed " << result.seed << ")\n";
   out << "- metrics: OSPA and GOSPA (alpha = 2) on positions, c = " << readable(result.metrics.c)
       << ", p = " << readable(result.metrics.p) << "; means over all scans and runs\n";
-  out << "- " << context.threads << " threads, " << std::fixed << std::setprecision(1) << context.wall_seconds
-      << " s wall time\n"
+  out << "- " << counted(context.threads, "thread") << ", " << std::fixed << std::setprecision(1)
+      << context.wall_seconds << " s wall time\n"
       << std::defaultfloat << "\n";
 
   out << "| filter | mean OSPA | OSPA loc. | OSPA card. | mean GOSPA | mean cardinality error | ms per scan "
@@ -210,7 +210,7 @@ std::string summary_markdown(const Scenario& scenario, const ExperimentResult& r
     out << "The true mixture (oracle).\n\n";
   else
     out << "Fitted by EM to " << scenario.noise_fit.samples
-        << " samples of the true noise: " << fit.mixture.size() << " components, log-likelihood "
+        << " samples of the true noise: " << counted(fit.mixture.size(), "component") << ", log-likelihood "
         << readable(fit.log_likelihood) << ", BIC " << readable(fit.bic)
         << (fit.converged ? "" : " (EM did not converge)") << ". Exact values: `fitted_noise.toml`.\n\n";
   out << "| l | weight | mean | covariance |\n|---:|---:|---|---|\n";

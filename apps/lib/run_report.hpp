@@ -14,6 +14,11 @@
 
 namespace imfphd::cli {
 
+// "1 run", "2 runs": a count with its noun, which takes an s unless the count is 1.
+inline std::string counted(std::size_t n, const std::string& noun) {
+  return std::to_string(n) + " " + noun + (n == 1 ? "" : "s");
+}
+
 // How the experiment was run: what goes into run_info.json and summary.md but not summary.json,
 // so that summary.json is the same whatever the thread count.
 struct RunContext {

@@ -27,11 +27,26 @@ std::size_t character_count(std::string_view text) {
   return static_cast<std::size_t>(std::count_if(text.begin(), text.end(), starts_character));
 }
 
-// Field text as quoted in messages, shortened so an error stays one readable line.
+// Field text as quoted in messages, shortened so an error stays one readable line. Control
+// characters are shown escaped: a stray carriage return ('3\r') would otherwise look like '3'.
 std::string quote_text(std::string_view text) {
   constexpr std::size_t kMaxShown = 40;
   std::string out(1, '\'');
-  out.append(text.substr(0, kMaxShown));
+  for (const char c : text.substr(0, kMaxShown)) {
+    const auto u = static_cast<unsigned char>(c);
+    if (c == '\r')
+      out.append("\\r");
+    else if (c == '\t')
+      out.append("\\t");
+    else if (u < 0x20 || u == 0x7f) {
+      constexpr char kHex[] = "0123456789abcdef";
+      out.append("\\x");
+      out.push_back(kHex[u >> 4]);
+      out.push_back(kHex[u & 0xf]);
+    } else {
+      out.push_back(c);
+    }
+  }
   if (text.size() > kMaxShown) out.append("...");
   out.push_back('\'');
   return out;

@@ -4,10 +4,12 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cerrno>
 #include <climits>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <initializer_list>
 #include <limits>
@@ -171,8 +173,8 @@ class Reader {
     const auto* a = node.as_array();
     if (a == nullptr) fail_type(node, name, "an array of numbers");
     if (static_cast<Eigen::Index>(a->size()) != size)
-      fail(node, name + " has " + std::to_string(a->size()) + " entries, expected " + std::to_string(size) +
-                     " (" + what_size + ")");
+      fail(node, name + " has " + std::to_string(a->size()) + (a->size() == 1 ? " entry" : " entries") +
+                     ", expected " + std::to_string(size) + " (" + what_size + ")");
     Vector v(size);
     for (std::size_t i = 0; i < a->size(); ++i)
       v[static_cast<Eigen::Index>(i)] = number(*a->get(i), name + "[" + std::to_string(i + 1) + "]");
@@ -193,8 +195,8 @@ class Reader {
       if (ra == nullptr) fail_type(row, row_name, "an array of numbers");
       if (r == 0) width = ra->size();
       if (ra->size() != width)
-        fail(row, row_name + " has " + std::to_string(ra->size()) + " entries, row 1 has " +
-                      std::to_string(width));
+        fail(row, row_name + " has " + std::to_string(ra->size()) +
+                      (ra->size() == 1 ? " entry" : " entries") + ", row 1 has " + std::to_string(width));
     }
     if (width == 0) fail(node, name + " must have at least one column");
     const auto n_rows = static_cast<Eigen::Index>(a->size());
@@ -801,7 +803,11 @@ Scenario read_scenario_toml(const std::filesystem::path& path, const ScenarioSha
   if (std::filesystem::is_directory(path, ec))
     throw ParseError(SourceLocation{path.string(), 0, 0}, "cannot read scenario file: it is a directory");
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw ParseError(SourceLocation{path.string(), 0, 0}, "cannot open scenario file");
+  if (!in) {
+    const int error = errno;
+    throw ParseError(SourceLocation{path.string(), 0, 0},
+                     std::string("cannot open scenario file (") + std::strerror(error) + ")");
+  }
   std::ostringstream text;
   text << in.rdbuf();
   if (in.bad()) throw ParseError(SourceLocation{path.string(), 0, 0}, "cannot read scenario file");
