@@ -41,6 +41,14 @@ target_include_directories(imfphd PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURC
                                          $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(imfphd PUBLIC Eigen3::Eigen Threads::Threads
                       PRIVATE $<BUILD_INTERFACE:imfphd_warnings>)
+# The library and every program built on it agree on Eigen's memory, whatever vector units each
+# is compiled for and whether it runs under AddressSanitizer: by default Eigen aligns its types
+# to 32 bytes with AVX and 64 with AVX-512, and takes its heap blocks from plain malloc in an SSE
+# build but from its own aligned allocator (an offset stored before the block) with AVX or ASan.
+# So a consumer built with -march=native freed the library's blocks the other way, and crashed.
+# Types aligned to at most 16 bytes and every block from Eigen's own allocator (which frees
+# correctly whatever alignment allocated it) make the two builds compatible.
+target_compile_definitions(imfphd PUBLIC EIGEN_MAX_ALIGN_BYTES=16 EIGEN_MALLOC_ALREADY_ALIGNED=0)
 target_include_directories(imfphd SYSTEM PRIVATE ${TOMLPP_INCLUDE_DIR})
 set_target_properties(imfphd PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME imfphd)
 

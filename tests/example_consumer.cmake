@@ -25,6 +25,33 @@ if(NOT rc EQUAL 0)
   message(FATAL_ERROR "the consumer failed")
 endif()
 
+# The same consumer compiled for AVX2 (x86-64-v3) where this machine runs it: Eigen's alignment
+# then differs from the library's unless the package pins it, and freeing an estimate the library
+# allocated crashed.
+file(READ /proc/cpuinfo cpuinfo LIMIT 65536)
+if(cpuinfo MATCHES "[ \t]avx2[ \t\n]")
+  execute_process(COMMAND ${CMAKE_COMMAND} -S ${SOURCE_DIR}/examples/consumer -B ${WORK_DIR}/build_avx2
+                          -DCMAKE_PREFIX_PATH=${WORK_DIR}/prefix -DCMAKE_BUILD_TYPE=Release
+                          -DCMAKE_CXX_FLAGS=-march=x86-64-v3
+                  RESULT_VARIABLE rc)
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "configuring the AVX2 consumer failed")
+  endif()
+  execute_process(COMMAND ${CMAKE_COMMAND} --build ${WORK_DIR}/build_avx2 --target track_paper RESULT_VARIABLE rc)
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "building the AVX2 consumer failed")
+  endif()
+  execute_process(COMMAND ${WORK_DIR}/build_avx2/track_paper RESULT_VARIABLE rc OUTPUT_VARIABLE avx2_out)
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "the consumer built for AVX2 failed (${rc})")
+  endif()
+  if(NOT avx2_out STREQUAL out)
+    message(FATAL_ERROR "the AVX2 consumer printed\n${avx2_out}\nwhere the baseline one printed\n${out}")
+  endif()
+else()
+  message(STATUS "no AVX2 on this machine: the AVX2 consumer is not run")
+endif()
+
 # track_own_data: the recorded data of a user, here one simulated run of the paper's world.
 set(cli ${WORK_DIR}/prefix/bin/imfphd)
 set(data ${WORK_DIR}/own_data)

@@ -5,6 +5,14 @@
 #include <cstdint>
 #include <vector>
 
+// The library and its users must agree on Eigen's memory, or a block the library allocated is
+// freed by the user's code as another kind (a crash), and shared structures differ in layout. The
+// CMake target imfphd::imfphd defines both macros for every program it builds (CMakeLists.txt
+// says why); without them, AVX (-march=native) or AddressSanitizer changes Eigen's defaults.
+static_assert(EIGEN_MAX_ALIGN_BYTES == 16 && EIGEN_MALLOC_ALREADY_ALIGNED == 0,
+              "imfphd is built with EIGEN_MAX_ALIGN_BYTES=16 and EIGEN_MALLOC_ALREADY_ALIGNED=0: define "
+              "both for this build too, as linking imfphd::imfphd in CMake does");
+
 namespace imfphd {
 
 using Vector = Eigen::VectorXd;
