@@ -322,7 +322,7 @@ TEST(GmPhd, SetIntensityRejectsInvalidComponentsAndKeepsTheIntensity) {
     std::string expected;
     IntensityComponent c;
   };
-  std::vector<Case> cases(7, Case{FilterKind::kImfGmPhd, "", good});
+  std::vector<Case> cases(9, Case{FilterKind::kImfGmPhd, "", good});
   cases[0].c.w = nan;
   cases[0].expected = "set_intensity: component 2: weight must be finite and >= 0";
   cases[1].c.m(1) = nan;
@@ -340,6 +340,11 @@ TEST(GmPhd, SetIntensityRejectsInvalidComponentsAndKeepsTheIntensity) {
   cases[6].expected =
       "set_intensity: component 2: has per-model moments, which only IMF-GM-PHD under a non-default "
       "transition matrix carries";
+  // Model probabilities that do not sum to 1: (0, 0) fused to a NaN mean a scan later.
+  cases[7].c.models.assign(2, {0.0, good.m, good.P});
+  cases[7].expected = "set_intensity: component 2: the models' theta sum to 0, not 1";
+  cases[8].c.models.assign(2, {1.0, good.m, good.P});
+  cases[8].expected = "set_intensity: component 2: the models' theta sum to 2, not 1";
   for (const auto& [kind, expected, c] : cases) {
     auto filter = make_gm_filter(kind, model);
     filter->set_intensity({good});

@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "imfphd/core/error.hpp"
 #include "imfphd/filters/phd_filter.hpp"
 #include "imfphd/sim/random.hpp"
 #include "imfphd/sim/scenario.hpp"
@@ -288,6 +289,32 @@ TEST_P(NumericalExtremes, MeasurementExactlyOnTheBirthMeansAndRepeated) {
   for (int k = 1; k <= 15; ++k) {
     step_and_check(*filter, model, k <= 5 ? Z : repeated, "scan " + std::to_string(k));
     if (HasFatalFailure()) return;
+  }
+}
+
+// A step refused for a bad measurement leaves the filter as it was: it used to predict first, so
+// a caller retrying with the cleaned scan predicted twice.
+TEST_P(NumericalExtremes, ARefusedStepChangesNothing) {
+  const TrackingModel model = test_model();
+  const auto& births = model.birth.components;
+  MeasurementSet Z(2, static_cast<Eigen::Index>(births.size()));
+  for (std::size_t b = 0; b < births.size(); ++b)
+    Z.col(static_cast<Eigen::Index>(b)) = model.measurement.H * births[b].mean;
+  auto filter = make_filter(GetParam(), model);
+  for (int k = 1; k <= 5; ++k) filter->step(Z);
+  const auto untouched = filter->clone();
+  MeasurementSet bad = Z;
+  bad(1, 2) = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(filter->step(bad), InvalidArgument);
+  EXPECT_THROW(filter->step(MeasurementSet::Zero(3, 2)), InvalidArgument);
+  EXPECT_EQ(filter->size(), untouched->size());
+  EXPECT_EQ(filter->expected_target_count(), untouched->expected_target_count());
+  const auto after = filter->step(Z);
+  const auto expected = untouched->step(Z);
+  ASSERT_EQ(after.size(), expected.size());
+  for (std::size_t i = 0; i < after.size(); ++i) {
+    EXPECT_EQ(after[i].x, expected[i].x);
+    EXPECT_EQ(after[i].label, expected[i].label);
   }
 }
 

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <limits>
+#include <set>
 
 #include "imfphd/core/error.hpp"
 #include "imfphd/sim/simulate.hpp"
@@ -212,6 +213,28 @@ TEST(Tiling, CopiesTargetsBirthsAndClutterAcrossANearSquareGrid) {
   EXPECT_DOUBLE_EQ(tiled.targets[20].initial_state[2], base.targets[0].initial_state[2] + 200.0);
   EXPECT_DOUBLE_EQ(tiled.targets[20].initial_state[1], base.targets[0].initial_state[1]);
   tiled.validate();
+}
+
+// Tiles shift the ids by their span, whatever the first id: ids from 0 met the next tile's (0..3
+// then 3..6), and the tiled world failed its own validation. Ids that would overflow are refused.
+TEST(Tiling, TargetIdsStayUniqueFromAnyFirstIdAndNeverOverflow) {
+  Scenario base = paper_scenario();
+  for (std::size_t i = 0; i < base.targets.size(); ++i) base.targets[i].id = static_cast<int>(i);  // 0..3
+  const Scenario tiled = tile_scenario(base, 9);
+  std::set<int> ids;
+  for (const auto& t : tiled.targets) ids.insert(t.id);
+  EXPECT_EQ(ids.size(), tiled.targets.size());
+  EXPECT_EQ(*ids.begin(), 0);
+  EXPECT_EQ(*ids.rbegin(), 35);
+  tiled.validate();
+  // Paper ids 1..4: tile 1 holds 5..8, as before.
+  const Scenario paper_tiled = tile_scenario(paper_scenario(), 2);
+  EXPECT_EQ(paper_tiled.targets[4].id, 5);
+  EXPECT_EQ(paper_tiled.targets[7].id, 8);
+
+  base.targets[3].id = std::numeric_limits<int>::max() / 4;
+  EXPECT_NO_THROW(tile_scenario(base, 3));
+  EXPECT_THROW(tile_scenario(base, 5), InvalidArgument);
 }
 
 }  // namespace

@@ -19,8 +19,11 @@ class GmFilter final : public GmPhdFilter {
 
   FilterKind kind() const override { return kind_; }
   void predict() override { engine_.predict(); }
-  void update(const MeasurementSet& Z) override {
+  void check_measurements(const MeasurementSet& Z) const override {
     require_valid_measurements(Z, engine_.model().H.rows(), "update");
+  }
+  void update(const MeasurementSet& Z) override {
+    check_measurements(Z);
     MeasurementColumns<NZ> columns(engine_.model().H.rows(), Z.cols());
     if (Z.cols() > 0) columns = Z;
     engine_.update(columns);
@@ -96,6 +99,11 @@ class GmFilter final : public GmPhdFilter {
         throw InvalidArgument(model + ": theta must be in [0, 1]");
       check_moments(d.models[u].m, d.models[u].P, model);
     }
+    // They are model probabilities: (0, 0) fused to a NaN mean a scan later.
+    double total = 0.0;
+    for (const auto& mu : d.models) total += mu.theta;
+    if (!(std::abs(total - 1.0) <= 1e-6))
+      throw InvalidArgument(which + ": the models' theta sum to " + format_number(total) + ", not 1");
   }
 
   FilterKind kind_;

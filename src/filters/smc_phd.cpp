@@ -339,9 +339,12 @@ class SmcFilter final : public SmcPhdFilter {
     estimates_.clear();
   }
 
+  void check_measurements(const MeasurementSet& Z) const override {
+    require_valid_measurements(Z, model_->nz, "update");
+  }
   void update(const MeasurementSet& Z_in) override {
     const Model& M = *model_;
-    require_valid_measurements(Z_in, M.nz, "update");
+    check_measurements(Z_in);
     MeasurementColumns Z(M.nz, Z_in.cols());
     if (Z_in.cols() > 0) Z = Z_in;
     if (births_pending_) {

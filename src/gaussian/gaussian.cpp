@@ -3,14 +3,21 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <string>
 
 #include "imfphd/core/error.hpp"
 
 namespace imfphd {
 
 double log_gaussian_pdf(const Vector& x, const Vector& mean, const Matrix& cov) {
+  if (mean.size() != x.size() || cov.rows() != x.size() || cov.cols() != x.size())
+    throw InvalidArgument("log_gaussian_pdf: a point of dimension " + std::to_string(x.size()) +
+                          ", a mean of " + std::to_string(mean.size()) + " and a " +
+                          std::to_string(cov.rows()) + " x " + std::to_string(cov.cols()) +
+                          " covariance do not match");
   const Eigen::LLT<Matrix> llt(cov);
-  if (llt.info() != Eigen::Success) throw InvalidArgument("log_gaussian_pdf: covariance is not positive definite");
+  if (llt.info() != Eigen::Success)
+    throw InvalidArgument("log_gaussian_pdf: covariance is not positive definite");
   const Vector white = llt.matrixL().solve(x - mean);
   const double log_det = 2.0 * llt.matrixL().toDenseMatrix().diagonal().array().log().sum();
   return -0.5 * (static_cast<double>(x.size()) * kLogTwoPi + log_det + white.squaredNorm());
@@ -57,7 +64,8 @@ double regularized_gamma_p(double a, double x) {
 }  // namespace
 
 double chi2_inverse_cdf(double probability, int dof) {
-  if (!(probability > 0.0 && probability < 1.0)) throw InvalidArgument("chi2_inverse_cdf: probability must be in (0, 1)");
+  if (!(probability > 0.0 && probability < 1.0))
+    throw InvalidArgument("chi2_inverse_cdf: probability must be in (0, 1)");
   if (dof < 1) throw InvalidArgument("chi2_inverse_cdf: degrees of freedom must be >= 1");
   if (dof == 2) return -2.0 * std::log1p(-probability);
   const double a = 0.5 * dof;

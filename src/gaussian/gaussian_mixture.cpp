@@ -17,8 +17,9 @@ void GaussianMixture::validate(double weight_tolerance) const {
     const auto& c = components[l];
     const std::string which = "mixture component " + std::to_string(l + 1);
     if (!(c.weight >= 0.0 && c.weight <= 1.0)) throw InvalidArgument(which + ": weight must be in [0, 1]");
-    if (c.mean.size() != n) throw InvalidArgument(which + ": mean has dimension " + std::to_string(c.mean.size()) +
-                                                  ", expected " + std::to_string(n));
+    if (c.mean.size() != n)
+      throw InvalidArgument(which + ": mean has dimension " + std::to_string(c.mean.size()) + ", expected " +
+                            std::to_string(n));
     if (!c.mean.allFinite()) throw InvalidArgument(which + ": mean is not finite");
     if (c.covariance.rows() != n || c.covariance.cols() != n)
       throw InvalidArgument(which + ": covariance must be " + std::to_string(n) + "x" + std::to_string(n));
@@ -31,6 +32,7 @@ void GaussianMixture::validate(double weight_tolerance) const {
 }
 
 std::size_t GaussianMixture::dominant() const {
+  if (components.empty()) throw InvalidArgument("dominant: mixture has no components");
   std::size_t best = 0;
   for (std::size_t l = 1; l < components.size(); ++l)
     if (components[l].weight > components[best].weight) best = l;
@@ -57,6 +59,7 @@ WeightedGaussian GaussianMixture::moment_matched() const {
 }
 
 double GaussianMixture::log_pdf(const Vector& x) const {
+  if (components.empty()) throw InvalidArgument("log_pdf: mixture has no components");
   std::vector<double> terms;
   terms.reserve(components.size());
   for (const auto& c : components)

@@ -1,6 +1,8 @@
 #include "imfphd/sim/scenario.hpp"
 
 #include <cmath>
+#include <cstdint>
+#include <limits>
 #include <string>
 
 #include "imfphd/core/error.hpp"
@@ -88,13 +90,24 @@ Scenario tile_scenario(const Scenario& base, int tiles) {
   out.targets.clear();
   out.model.birth.components.clear();
   out.model.clutter.region.boxes.clear();
-  int max_id = 0;
-  for (const auto& t : base.targets) max_id = std::max(max_id, t.id);
+  // Tile t shifts the ids by t times their span, so the tiles' ranges of ids never meet
+  // (ids 1..4 give 5..8, 9..12, ...; ids 0..3 give 4..7).
+  std::int64_t min_id = 0, max_id = 0;
+  for (std::size_t i = 0; i < base.targets.size(); ++i) {
+    min_id = i == 0 ? base.targets[i].id : std::min<std::int64_t>(min_id, base.targets[i].id);
+    max_id = i == 0 ? base.targets[i].id : std::max<std::int64_t>(max_id, base.targets[i].id);
+  }
+  const std::int64_t id_span = max_id - min_id + 1;
+  if (!base.targets.empty() && max_id + (tiles - 1) * id_span > std::numeric_limits<int>::max())
+    throw InvalidArgument("tile_scenario: " + std::to_string(tiles) + " tiles of target ids " +
+                          std::to_string(min_id) + ".." + std::to_string(max_id) +
+                          " run past the largest id (" + std::to_string(std::numeric_limits<int>::max()) +
+                          ")");
   for (int tile = 0; tile < tiles; ++tile) {
     const Vector offset = Vector{{size[0] * (tile % columns), size[1] * (tile / columns)}};
     const Vector state_offset = H_pinv * offset;
     for (auto t : base.targets) {
-      t.id += tile * max_id;
+      t.id += static_cast<int>(tile * id_span);
       t.initial_state += state_offset;
       out.targets.push_back(t);
     }

@@ -22,6 +22,8 @@ class PhdFilter {
   // would drop them first, so the reduced intensity is the same. Throws InvalidArgument when Z
   // has columns but not measurement_dim() rows, or a measurement has a NaN or infinite coordinate.
   virtual void update(const MeasurementSet& Z) = 0;
+  // Throws InvalidArgument as update(Z) would for a Z it refuses, and changes nothing.
+  virtual void check_measurements(const MeasurementSet& Z) const { (void)Z; }
   // GM filters: prune, merge, cap. Particle filters: resample.
   virtual void reduce() = 0;
   virtual std::vector<TargetEstimate> extract() const = 0;
@@ -32,8 +34,10 @@ class PhdFilter {
   // An independent copy of the whole filter state (a snapshot).
   virtual std::unique_ptr<PhdFilter> clone() const = 0;
 
-  // One scan: predict, update with Z, reduce, extract.
+  // One scan: predict, update with Z, reduce, extract. A Z that update() would refuse is refused
+  // before the prediction, so a failed step leaves the filter as it was.
   std::vector<TargetEstimate> step(const MeasurementSet& Z) {
+    check_measurements(Z);
     predict();
     update(Z);
     reduce();
@@ -49,7 +53,8 @@ class GmPhdFilter : public PhdFilter {
   // Throws InvalidArgument, leaving the intensity as it was, unless every component has a finite
   // weight >= 0, a finite mean of the state dimension and a symmetric positive-definite covariance,
   // and its per-model moments are empty or, where the filter carries them (IMF-GM-PHD under a
-  // non-default transition matrix), one per noise model with theta in [0, 1] and valid moments.
+  // non-default transition matrix), one per noise model with theta in [0, 1] summing to 1 (within
+  // 1e-6) and valid moments.
   virtual void set_intensity(const std::vector<IntensityComponent>& components) = 0;
 };
 

@@ -7,7 +7,8 @@
 
 namespace imfphd {
 
-// log N(x; mean, cov). Throws InvalidArgument when cov is not positive definite.
+// log N(x; mean, cov). Throws InvalidArgument when cov is not positive definite or the sizes of
+// x, mean and cov do not match.
 double log_gaussian_pdf(const Vector& x, const Vector& mean, const Matrix& cov);
 
 // True when M is square, finite, symmetric to a relative tolerance, and has a Cholesky factor.

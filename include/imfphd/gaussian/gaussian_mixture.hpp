@@ -25,6 +25,7 @@ struct GaussianMixture {
   void validate(double weight_tolerance = 1e-6) const;
 
   // Index of the component with the largest weight (the first on ties): the `nominal` Gaussian.
+  // Throws InvalidArgument for a mixture without components, as moment_matched and log_pdf do.
   std::size_t dominant() const;
 
   // The single moment-matched Gaussian: mu = sum delta mu_l, R = sum delta (R_l + spread).
