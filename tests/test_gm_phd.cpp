@@ -330,7 +330,8 @@ TEST(GmPhd, SetIntensityRejectsInvalidComponentsAndKeepsTheIntensity) {
   cases[2].c.P(0, 0) = -1.0;
   cases[2].expected = "set_intensity: component 2 covariance is not symmetric positive definite";
   cases[3].c.models = {{1.0, good.m, good.P}};
-  cases[3].expected = "set_intensity: component 2: has 1 per-model moments, the model has 2 noise components";
+  cases[3].expected =
+      "set_intensity: component 2: has per-model moments for 1 of the model's 2 noise components";
   cases[4].c.models.assign(2, {0.5, Vector::Zero(3), Matrix::Identity(3, 3)});
   cases[4].expected = "set_intensity: component 2 model 1 must have state dimension 4";
   cases[5].c.models.assign(2, {nan, good.m, good.P});

@@ -91,8 +91,8 @@ class GmFilter final : public GmPhdFilter {
                             ": has per-model moments, which only IMF-GM-PHD under a non-default "
                             "transition matrix carries");
     if (d.models.size() != L)
-      throw InvalidArgument(which + ": has " + std::to_string(d.models.size()) +
-                            " per-model moments, the model has " + std::to_string(L) + " noise components");
+      throw InvalidArgument(which + ": has per-model moments for " + std::to_string(d.models.size()) +
+                            " of the model's " + std::to_string(L) + " noise components");
     for (std::size_t u = 0; u < L; ++u) {
       const std::string model = which + " model " + std::to_string(u + 1);
       if (!(d.models[u].theta >= 0.0 && d.models[u].theta <= 1.0 + 1e-9))  // a merge's mean may round above 1
