@@ -65,6 +65,29 @@ TEST(Cli, BadMeasurementFileIsRejectedWithPositionAndNoOutput) {
   EXPECT_FALSE(std::filesystem::exists(dir / "est.csv"));
 }
 
+// A scan beyond K names where K came from: with no --scenario it is the default scenario's.
+TEST(Cli, AScanBeyondKSaysWhereKCameFrom) {
+  const auto dir = scratch_dir("scanbeyondk");
+  const auto meas = dir / "meas.csv", truth = dir / "truth.csv", est = dir / "est.csv";
+  write_text(meas, "k,x,y\n1,2,3\n150,2,3\n");
+  write_text(truth, "k,id,px,vx,py,vy\n1,1,0,0,0,0\n120,1,1,0,1,0\n");
+  write_text(est, "k,x,y\n1,0,0\n");
+  const auto track = run_cli("track --meas " + meas.string() + " --out " + (dir / "out.csv").string(), dir);
+  EXPECT_EQ(track.status, 1);
+  EXPECT_NE(track.err.find(meas.string() + ":3:1: k = 150 is outside 1..K (K = 100 scans, from --scenario "
+                                           "paper, the default)"),
+            std::string::npos)
+      << track.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "out.csv"));
+  const auto named = run_cli("track --meas " + meas.string() + " --scenario paper", dir);
+  EXPECT_NE(named.err.find("(K = 100 scans, from --scenario paper)"), std::string::npos) << named.err;
+  const auto eval = run_cli("eval --truth " + truth.string() + " --est " + est.string() + " --scans 50", dir);
+  EXPECT_EQ(eval.status, 1);
+  EXPECT_NE(eval.err.find(truth.string() + ":3:1: k = 120 is outside 1..K (K = 50 scans, from --scans)"),
+            std::string::npos)
+      << eval.err;
+}
+
 TEST(Cli, EveryDocumentedBadInputIsRejected) {
   const auto dir = scratch_dir("badinputs");
   struct Case {

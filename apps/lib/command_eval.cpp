@@ -66,8 +66,12 @@ void add_eval_command(CLI::App& app) {
       reject_same_file(opts->out.empty() ? "the default output" : "--out", out, "--scenario",
                        scenario_file(opts->scenario));
     const int K = opts->scans > 0 ? opts->scans : load_scenario(opts->scenario).scans;
-    const Truth truth = read_truth_csv(opts->truth, K);
-    const EstimateHistory estimates = read_estimates_csv(opts->est, K);
+    const std::string origin = opts->scans > 0
+                                   ? "--scans"
+                                   : scans_origin("--scenario", opts->scenario, scenario_option->count() > 0);
+    const Truth truth = reading_scans_of(origin, [&] { return read_truth_csv(opts->truth, K); });
+    const EstimateHistory estimates =
+        reading_scans_of(origin, [&] { return read_estimates_csv(opts->est, K); });
     MetricParameters params;
     params.c = opts->c;
     params.p = opts->p;

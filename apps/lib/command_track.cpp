@@ -29,18 +29,20 @@ void add_track_command(CLI::App& app) {
   cmd->add_option("--meas", opts->meas, "Measurements (meas.csv: k,x,y)")
       ->required()
       ->check(non_empty_path());
-  cmd->add_option("--scenario", opts->scenario, "Embedded scenario (paper) or TOML file: the filter's models")
-      ->capture_default_str()
-      ->check(non_empty_path());
+  auto* scenario_option = cmd->add_option("--scenario", opts->scenario,
+                                          "Embedded scenario (paper) or TOML file: the filter's models")
+                              ->capture_default_str()
+                              ->check(non_empty_path());
   cmd->add_option("--filter", opts->filter, "Filter: " + filter_names())->capture_default_str();
-  cmd->add_option("--run", opts->run,
-                  "Run index, 0-based, as in simulate --run: smc-phd draws its particles from the seed `run` "
-                  "gives that run, so simulate --run I then track --run I reproduce run's run I+1")
+  cmd->add_option(
+         "--run", opts->run,
+         "Run index, 0-based, as in simulate --run: smc-phd draws its particles from the seed `imfphd "
+         "run` gives that run, so simulate --run I then track --run I reproduce run I+1 of `imfphd run`")
       ->capture_default_str()
       ->check(integer_in(0, kMaxUint64));
   cmd->add_option("--out", opts->out, "Estimates file (est.csv); standard output when omitted")
       ->check(non_empty_path());
-  cmd->callback([opts] {
+  cmd->callback([opts, scenario_option] {
     const FilterKind kind = parse_filter_option("--filter", opts->filter);
     if (!opts->out.empty()) {
       check_output_file(opts->out);
@@ -48,7 +50,9 @@ void add_track_command(CLI::App& app) {
       reject_same_file("--out", opts->out, "--scenario", scenario_file(opts->scenario));
     }
     const Scenario scenario = load_scenario(opts->scenario);
-    const MeasurementHistory measurements = read_measurements_csv(opts->meas, scenario.scans);
+    const MeasurementHistory measurements =
+        reading_scans_of(scans_origin("--scenario", opts->scenario, scenario_option->count() > 0),
+                         [&] { return read_measurements_csv(opts->meas, scenario.scans); });
     TrackingModel model = scenario.model;
     model.measurement.noise = filter_noise_mixture(scenario);
     model.smc.seed = smc_seed_for_run(model.smc.seed, opts->run);

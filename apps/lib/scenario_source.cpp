@@ -19,6 +19,10 @@ Scenario load_scenario(const std::string& name_or_path, const std::string& what,
   return read_scenario_toml(name_or_path, shape);
 }
 
+std::string scans_origin(const std::string& option, const std::string& value, bool set_by_user) {
+  return option + " " + value + (set_by_user ? "" : ", the default");
+}
+
 std::string scenario_file(const std::string& name_or_path) {
   return name_or_path == "paper" ? "" : name_or_path;
 }
