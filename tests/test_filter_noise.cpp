@@ -1,7 +1,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
 
+#include "imfphd/core/error.hpp"
 #include "imfphd/noise/filter_noise.hpp"
 #include "imfphd/sim/random.hpp"
 
@@ -33,6 +35,22 @@ TEST(FilterNoise, OracleGivesTheTrueMixture) {
   EXPECT_TRUE(std::isnan(fit.bic));
   EXPECT_EQ(fit.iterations, 0u);
   EXPECT_TRUE(fit.bic_by_components.empty());
+}
+
+// A fit that fails says that it fitted the scenario's own samples (the user wrote none).
+TEST(FilterNoise, AFailedFitNamesTheScenarioNoise) {
+  Scenario s = noise_scenario();
+  s.model.measurement.noise.components[0].covariance = 1e308 * Matrix::Identity(2, 2);
+  try {
+    filter_noise_mixture(s);
+    FAIL() << "a fitted covariance beyond the largest double was accepted";
+  } catch (const InvalidArgument& e) {
+    const std::string message = e.what();
+    EXPECT_NE(message.find("[noise_fit]: fitted to 10000 samples of the scenario's [[noise]] mixture"),
+              std::string::npos)
+        << message;
+    EXPECT_NE(message.find("spread is too large"), std::string::npos) << message;
+  }
 }
 
 TEST(FilterNoise, FittedMixtureIsTheFitOfSeededSamples) {

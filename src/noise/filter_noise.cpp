@@ -1,7 +1,9 @@
 #include "imfphd/noise/filter_noise.hpp"
 
 #include <limits>
+#include <string>
 
+#include "imfphd/core/error.hpp"
 #include "imfphd/sim/random.hpp"
 
 namespace imfphd {
@@ -26,7 +28,13 @@ MixtureFit fit_scenario_noise(const Scenario& scenario) {
   options.max_components = config.max_components;
   options.zero_mean = config.zero_mean;
   options.seed = config.seed;
-  return fit_mixture(samples, options);
+  try {
+    return fit_mixture(samples, options);
+  } catch (const InvalidArgument& e) {
+    // The user wrote no samples: say that these are the scenario's own, and where they came from.
+    throw InvalidArgument("the filter's noise ([noise_fit]: fitted to " + std::to_string(config.samples) +
+                          " samples of the scenario's [[noise]] mixture): " + e.what());
+  }
 }
 
 GaussianMixture filter_noise_mixture(const Scenario& scenario) {
