@@ -88,6 +88,17 @@ TEST(Cli, AScanBeyondKSaysWhereKCameFrom) {
       << eval.err;
 }
 
+// eval's default output lies next to --est, which a pipe or a device does not have.
+TEST(Cli, EvalOfAPipeNeedsOut) {
+  const auto dir = scratch_dir("evalpipe");
+  const auto truth = dir / "truth.csv";
+  write_text(truth, "k,id,px,vx,py,vy\n1,1,0,0,0,0\n");
+  const auto r = run_cli("eval --truth " + truth.string() + " --est /dev/stdin --scans 2", dir);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("--out: needed: --est '/dev/stdin' is not a regular file"), std::string::npos)
+      << r.err;
+}
+
 TEST(Cli, EveryDocumentedBadInputIsRejected) {
   const auto dir = scratch_dir("badinputs");
   struct Case {

@@ -58,7 +58,16 @@ void add_eval_command(CLI::App& app) {
   cmd->callback([opts, scenario_option] {
     check_metric_options(opts->c, opts->p);
     std::filesystem::path out = opts->out;
-    if (out.empty()) out = std::filesystem::path(opts->est).replace_extension(".metrics.csv");
+    if (out.empty()) {
+      // A pipe (`--est <(...)`, /dev/stdin) has no folder of its own to write next to.
+      std::error_code ec;
+      if (std::filesystem::exists(opts->est, ec) && !std::filesystem::is_regular_file(opts->est, ec))
+        throw CLI::ValidationError("--out",
+                                   "needed: --est '" + opts->est +
+                                       "' is not a regular file, so there is no <est>.metrics.csv to "
+                                       "write next to it");
+      out = std::filesystem::path(opts->est).replace_extension(".metrics.csv");
+    }
     check_output_file(out);
     reject_same_file(opts->out.empty() ? "the default output" : "--out", out, "--truth", opts->truth);
     reject_same_file(opts->out.empty() ? "the default output" : "--out", out, "--est", opts->est);
