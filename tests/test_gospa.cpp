@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <vector>
 
 #include "imfphd/core/error.hpp"
 #include "imfphd/metrics/gospa.hpp"
@@ -209,6 +210,70 @@ TEST(Gospa, OrdersWhoseCostsUnderflowKeepTheirDistanceAndPairing) {
   Matrix Y2 = Y.leftCols(2);
   const GospaResult u = gospa(X, Y2, 1.5, 1000.0);
   EXPECT_NEAR(u.distance / (0.002 * std::pow(1.0 + std::pow(0.5, 1000.0), 1.0 / 1000.0)), 1.0, 1e-12);
+}
+
+// Regression: beside a pair at d >= c (cost 1 in units of c^p) the costs of the pairs inside c fell
+// below the first solve's precision, so it paired 3 with 1 (localisation 2^20) as readily as 0 with
+// 1 (1), by the order of the columns.
+TEST(Gospa, PairsInsideTheCutOffArePairedBesideACutOffPair) {
+  Matrix X(2, 2), Y(2, 2), Y_swapped(2, 2);
+  X << 3, 0, 0, 0;
+  Y << 1, 100, 0, 0;
+  Y_swapped << 100, 1, 0, 0;
+  for (const Matrix& y : {Y, Y_swapped}) {
+    const GospaResult r = gospa(X, y, 20.0, 20.0);
+    EXPECT_NEAR(r.localisation, 1.0, 1e-12);  // 1^20, against 2^20 for the other pair
+    EXPECT_EQ(r.assigned_count, 1);
+    EXPECT_EQ(r.missed, 0.5 * std::pow(20.0, 20.0));
+    EXPECT_EQ(r.false_targets, 0.5 * std::pow(20.0, 20.0));
+  }
+  // The pair inside c alone is 1e-400 in units of c^p, 1e-300 times c^p = 1e100: a double, where
+  // the sum beside the cut-off pair's 1 was 0.
+  Matrix A(2, 2), B(2, 2);
+  A << 0, 5, 0, 0;
+  B << 1e-3, 100, 0, 0;
+  const GospaResult u = gospa(A, B, 10.0, 100.0);
+  EXPECT_NEAR(u.localisation / 1e-300, 1.0, 1e-9);
+  EXPECT_EQ(u.assigned_count, 1);
+}
+
+// Given the number of pairs inside c the optimum keeps, its localisation part is the least sum
+// of d^p over that many pairs inside c: at p = 20 the cut-off pairs no longer hide it.
+double least_localisation(const Matrix& X, const Matrix& Y, double c, double p, int i, int pairs,
+                          std::vector<bool>& used) {
+  const int n = static_cast<int>(X.cols());
+  if (pairs == 0) return 0.0;
+  if (i == n) return std::numeric_limits<double>::infinity();
+  double best = least_localisation(X, Y, c, p, i + 1, pairs, used);
+  for (int j = 0; j < static_cast<int>(Y.cols()); ++j) {
+    const double d = (X.col(i) - Y.col(j)).norm();
+    if (used[static_cast<std::size_t>(j)] || !(d < c)) continue;
+    used[static_cast<std::size_t>(j)] = true;
+    best = std::min(best, std::pow(d, p) + least_localisation(X, Y, c, p, i + 1, pairs - 1, used));
+    used[static_cast<std::size_t>(j)] = false;
+  }
+  return best;
+}
+
+TEST(Gospa, LocalisationIsTheLeastOverPairsInsideTheCutOffAtHighOrder) {
+  // Scans as a tracker gives them: about half the estimates near a target, the rest anywhere.
+  std::mt19937 rng(1);
+  std::uniform_int_distribution<int> size(0, 6);
+  std::normal_distribution<double> near(0.0, 3.0);
+  for (int t = 0; t < 5000; ++t) {
+    const Matrix X = random_points(rng, 2, size(rng), 100.0);
+    Matrix Y = random_points(rng, 2, size(rng), 100.0);
+    for (Eigen::Index j = 0; j < Y.cols(); ++j)
+      if (X.cols() > 0 && rng() % 2 == 0) {
+        const auto i = static_cast<Eigen::Index>(rng() % static_cast<unsigned>(X.cols()));
+        Y(0, j) = X(0, i) + near(rng);
+        Y(1, j) = X(1, i) + near(rng);
+      }
+    const GospaResult r = gospa(X, Y, 20.0, 20.0);
+    std::vector<bool> used(static_cast<std::size_t>(Y.cols()), false);
+    const double least = least_localisation(X, Y, 20.0, 20.0, 0, r.assigned_count, used);
+    ASSERT_NEAR(r.localisation, least, 1e-9 * least) << "scan " << t;
+  }
 }
 
 TEST(Gospa, LargeOrdersWorkUpToWhereThePartsOverflow) {

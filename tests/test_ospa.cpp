@@ -8,6 +8,7 @@
 #include <utility>
 
 #include "imfphd/core/error.hpp"
+#include "imfphd/metrics/gospa.hpp"
 #include "imfphd/metrics/ospa.hpp"
 
 namespace imfphd {
@@ -238,6 +239,45 @@ TEST(Ospa, OrdersWhoseCostsUnderflowKeepTheirDistancesAndPairing) {
   EXPECT_NEAR(r3.cardinality, 1.5 * std::pow(1.0 / 3.0, 1.0 / 1000.0), 1e-12);
   EXPECT_NEAR(r3.distance, r3.cardinality, 1e-12);  // the localisation part is 1e-1900 of it
   EXPECT_NEAR(r3.localisation / (expected * std::pow(2.0 / 3.0, 1.0 / 1000.0)), 1.0, 1e-12);
+}
+
+// Regression: with every cost below the normal doubles the pairing was rescaled until its pairs
+// were coincident, and then by -inf (NaN costs: "every cost must be finite"); and a quotient d / c
+// that underflowed made a pair 1e-200 apart (c = 1e200) coincident, or its root underflowed.
+TEST(Ospa, PairsFarInsideTheCutOffNeitherThrowNorVanish) {
+  Matrix origin(2, 1), Y(2, 2), Y_swapped(2, 2);
+  origin << 0, 0;
+  Y << 0.01, 0, 0, 0;
+  Y_swapped << 0, 0.01, 0, 0;
+  for (const Matrix& y : {Y, Y_swapped}) {
+    const OspaResult r = ospa(origin, y, 20.0, 100.0);
+    EXPECT_NEAR(r.distance, 20.0 * std::pow(0.5, 0.01), 1e-12);
+    EXPECT_EQ(r.localisation, 0.0);
+    const GospaResult g = gospa(origin, y, 20.0, 100.0);
+    EXPECT_NEAR(g.distance, 20.0 * std::pow(0.5, 0.01), 1e-12);
+    EXPECT_EQ(g.assigned_count, 1);
+    EXPECT_EQ(g.localisation, 0.0);
+  }
+  Matrix x(1, 1), y(1, 1);
+  x << 0;
+  for (const auto& [d, c] : {std::pair{1e-200, 1e200}, std::pair{1e-150, 1e300}, std::pair{1e-24, 1e300}}) {
+    y << d;
+    EXPECT_NEAR(ospa(x, y, c, 1.0).distance / d, 1.0, 1e-12) << d;
+    EXPECT_NEAR(gospa(x, y, c, 1.0).distance / d, 1.0, 1e-12) << d;
+  }
+}
+
+// Regression: beyond 1e160 and below 1e-160 the distance came from a rescaled norm one ulp short,
+// so in two dimensions a pair exactly c apart counted as inside c.
+TEST(Ospa, AnAxisDifferenceIsItsDistanceAtAnyMagnitude) {
+  Matrix X(2, 1), Y(2, 1);
+  X << 1.25e-300, 0;
+  Y << 2.25e-300, 0;
+  EXPECT_EQ(pairwise_distances(X, Y)(0, 0), Y(0, 0) - X(0, 0));
+  EXPECT_EQ(gospa(X, Y, 1e-300, 1.0).assigned_count, 0);
+  X << 1e200, 0;
+  Y << -2e200, 0;
+  EXPECT_EQ(pairwise_distances(X, Y)(0, 0), 3e200);
 }
 
 TEST(Ospa, RejectsInvalidArguments) {

@@ -30,6 +30,13 @@ Matrix rescaled_costs(const Matrix& log_cost, double shift, double n) {
 
 }  // namespace
 
+Matrix log_costs(const Matrix& D, double c, double p) {
+  // log min(d, c) - log c, not log(min(d, c) / c): the quotient of d = 1e-200 and c = 1e200
+  // underflows to 0, and below the normal doubles it has lost digits.
+  const double log_c = std::log(c);
+  return D.unaryExpr([log_c, c, p](double d) { return d >= c ? 0.0 : p * (std::log(d) - log_c); });
+}
+
 double log_add(double a, double b) {
   const double hi = std::max(a, b), lo = std::min(a, b);
   return hi == kNegInf ? hi : hi + std::log1p(std::exp(lo - hi));
@@ -52,11 +59,12 @@ CutOffPairing cut_off_pairing(const Matrix& D, double c, double p) {
   }
   if (largest >= std::exp(kLowestNormalLog) || all_coincident) return out;
   // Otherwise it is found again on costs rescaled by its largest, until that is a normal double.
-  out.log_cost = D.unaryExpr([c, p](double d) { return p * std::log(std::min(d, c) / c); });
+  out.log_cost = log_costs(D, c, p);
   const double n = static_cast<double>(std::max(D.rows(), D.cols()));
   double top = largest_assigned(out.log_cost, out.assignment);
   double shift = 0.0;  // the costs the pairing was found on are exp(log_cost - shift)
-  for (int round = 0; top - shift < kLowestNormalLog && round < kRescalings; ++round) {
+  // top = -inf: every assigned pair coincident, which no pairing beats.
+  for (int round = 0; top > kNegInf && top - shift < kLowestNormalLog && round < kRescalings; ++round) {
     shift = top;
     out.assignment = solve_assignment(rescaled_costs(out.log_cost, shift, n));
     top = largest_assigned(out.log_cost, out.assignment);
@@ -78,6 +86,77 @@ double CutOffPairing::log_sum(const Matrix& distances, double c, bool below_cut_
   for (std::size_t i = 0; i < a.row_to_col.size(); ++i)
     if (counts(i)) sum += std::exp(log_cost(static_cast<Eigen::Index>(i), a.row_to_col[i]) - top);
   return top + std::log(sum);
+}
+
+CutOffPairing gospa_pairing(const Matrix& D, double c, double p) {
+  CutOffPairing out = cut_off_pairing(D, c, p);
+  const Eigen::Index n = D.rows(), m = D.cols();
+  const Matrix logs = out.in_log_domain() ? out.log_cost : log_costs(D, c, p);
+  // The first pairing's pairs inside c (k of them, the largest log cost top) and whether it also
+  // pairs points at d >= c.
+  std::size_t k = 0;
+  bool outer = false;
+  double top = kNegInf;
+  const Assignment& first = out.assignment;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const int j = first.row_to_col[static_cast<std::size_t>(i)];
+    if (j == kUnassigned) continue;
+    if (D(i, j) < c) {
+      ++k;
+      top = std::max(top, logs(i, j));
+    } else {
+      outer = true;
+    }
+  }
+  if (k > 0 && outer && top > kNegInf) {
+    // The k pairs inside c found again by themselves, on their costs divided by the largest: a
+    // square problem with n - k dummy columns for the rows left out and m - k dummy rows for the
+    // columns, entries in [0, k + 1]. A pair at d >= c and a dummy paired with a dummy cost k + 1,
+    // more than the first pairing's k pairs (each at most 1), so neither is in the optimum.
+    const auto kk = static_cast<Eigen::Index>(k);
+    const Eigen::Index N = n + m - kk;
+    const double cap = static_cast<double>(k + 1);
+    Matrix M = Matrix::Constant(N, N, cap);
+    M.block(0, m, n, n - kk).setZero();
+    M.block(n, 0, m - kk, m).setZero();
+    for (Eigen::Index j = 0; j < m; ++j)
+      for (Eigen::Index i = 0; i < n; ++i)
+        if (D(i, j) < c) M(i, j) = std::min(std::exp(logs(i, j) - top), cap);
+    double before = 0.0;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const int j = first.row_to_col[static_cast<std::size_t>(i)];
+      if (j != kUnassigned && D(i, j) < c) before += M(i, j);
+    }
+    const Assignment again = solve_assignment(M);
+    Assignment refined;
+    refined.row_to_col.assign(static_cast<std::size_t>(n), kUnassigned);
+    refined.col_to_row.assign(static_cast<std::size_t>(m), kUnassigned);
+    double after = 0.0;
+    std::size_t pairs = 0;
+    bool inside = true;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const int j = again.row_to_col[static_cast<std::size_t>(i)];
+      if (j == kUnassigned || j >= m) continue;
+      inside = inside && D(i, j) < c;
+      ++pairs;
+      after += M(i, j);
+      refined.row_to_col[static_cast<std::size_t>(i)] = j;
+      refined.col_to_row[static_cast<std::size_t>(j)] = static_cast<int>(i);
+      refined.cost += out.cost(i, j);
+    }
+    // Kept only when strictly cheaper, so that a pairing already right is left as it was.
+    if (inside && pairs == k && after < before) out.assignment = std::move(refined);
+  }
+  // The parts come from the pairs inside c alone: when the largest of those is below the normal
+  // doubles (the pairs at d >= c, at cost 1, kept the first pairing out of the log domain), their
+  // sum is taken in the log domain.
+  double largest = kNegInf;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const int j = out.assignment.row_to_col[static_cast<std::size_t>(i)];
+    if (j != kUnassigned && D(i, j) < c) largest = std::max(largest, logs(i, j));
+  }
+  if (!out.in_log_domain() && largest > kNegInf && largest < kLowestNormalLog) out.log_cost = logs;
+  return out;
 }
 
 }  // namespace imfphd

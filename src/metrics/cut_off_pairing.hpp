@@ -23,6 +23,17 @@ struct CutOffPairing {
 // D is the n x m matrix of distances.
 CutOffPairing cut_off_pairing(const Matrix& D, double c, double p);
 
+// GOSPA's pairing (alpha = 2). A pair at d >= c costs 1 in units of c^p, as much as leaving both
+// points unassigned, and beside it the costs of the pairs inside c can be too small for the first
+// solve to tell apart (below about 1e-16 of the total): X = {3, 0}, Y = {1, 100} on a line, c = 20,
+// p = 20 paired 3 with 1 (localisation 2^20) as readily as 0 with 1 (1). So the pairs inside c are
+// found again among themselves, on their own scale; and their sums are taken in the log domain
+// when their largest cost is below the normal doubles.
+CutOffPairing gospa_pairing(const Matrix& D, double c, double p);
+
+// p log(min(d, c) / c) for every distance d, without the quotient's underflow.
+Matrix log_costs(const Matrix& D, double c, double p);
+
 // log(exp(a) + exp(b)) without overflow or underflow.
 double log_add(double a, double b);
 

@@ -23,7 +23,7 @@ GospaResult gospa(const Matrix& X, const Matrix& Y, double c, double p) {
   // p-th-power parts are scaled back by c^p only at the end, and the distance by c after the root.
   // With alpha = 2, leaving a pair unassigned costs 1/2 + 1/2 = 1 in these units, so the optimum
   // over partial assignments (d < c only) equals the full assignment on min((d / c)^p, 1).
-  const CutOffPairing pairing = cut_off_pairing(D, c, p);
+  const CutOffPairing pairing = gospa_pairing(D, c, p);
   const Assignment& a = pairing.assignment;
   GospaResult result;
   double localisation = 0.0;
@@ -49,7 +49,7 @@ GospaResult gospa(const Matrix& X, const Matrix& Y, double c, double p) {
   const double log_localisation = pairing.log_sum(D, c, true);
   const double log_total =
       unassigned > 0.0 ? log_add(log_localisation, std::log(unassigned)) : log_localisation;
-  result.distance = c * std::exp(log_total / p);
+  result.distance = std::exp(std::log(c) + log_total / p);  // c inside: exp(log_total / p) can underflow
   result.localisation = std::exp(log_localisation + p * std::log(c));
   return result;
 }

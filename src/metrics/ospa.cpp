@@ -12,6 +12,24 @@
 
 namespace imfphd {
 
+namespace {
+
+// The Euclidean norm of v computed at the scale 2^e of its largest entry.
+double scaled_norm(const Vector& v) {
+  const double peak = v.cwiseAbs().maxCoeff();
+  if (!(peak > 0.0) || !std::isfinite(peak)) return peak;
+  int e = 0;
+  std::frexp(peak, &e);
+  double sum = 0.0;
+  for (Eigen::Index a = 0; a < v.size(); ++a) {
+    const double x = std::ldexp(v[a], -e);
+    sum += x * x;
+  }
+  return std::ldexp(std::sqrt(sum), e);
+}
+
+}  // namespace
+
 Matrix pairwise_distances(const Matrix& X, const Matrix& Y) {
   if (!X.allFinite() || !Y.allFinite()) throw InvalidArgument("metric: every point must be finite");
   const Eigen::Index n = X.cols();
@@ -24,9 +42,11 @@ Matrix pairwise_distances(const Matrix& X, const Matrix& Y) {
   for (Eigen::Index j = 0; j < m; ++j) {
     for (Eigen::Index i = 0; i < n; ++i) {
       // The plain root of the sum of squares where it neither overflows nor underflows; past
-      // that (points 1e160 apart, or 1e-160), Eigen's rescaled norm.
+      // that (points 1e160 apart, or 1e-160), the root at a power-of-two scale of the largest
+      // difference, which is exact: so a difference along one axis is its own distance at any
+      // magnitude, as it is in between (a pair exactly c apart stays out of the pairs inside c).
       const double squared = (X.col(i) - Y.col(j)).squaredNorm();
-      D(i, j) = squared > 1e-290 && squared < 1e290 ? std::sqrt(squared) : (X.col(i) - Y.col(j)).stableNorm();
+      D(i, j) = squared > 1e-290 && squared < 1e290 ? std::sqrt(squared) : scaled_norm(X.col(i) - Y.col(j));
     }
   }
   return D;
@@ -56,10 +76,12 @@ OspaResult ospa(const Matrix& X, const Matrix& Y, double c, double p) {
   // The roots from the log domain: (e^s / n)^(1/p) = e^((s - log n) / p). So a pair 0.5 apart is not
   // scored as 0 at p = 1000 and c = 1.5.
   const double log_sum = pairing.log_sum(D, c, false);
-  const double log_n = std::log(max_nm);
-  result.localisation = c * std::exp((log_sum - log_n) / p);
+  // With c's log inside the exponential: exp((log_sum - log_n) / p) alone underflows at c = 1e300
+  // for a pair 1e-150 apart, whose distance is a double.
+  const double log_n = std::log(max_nm), log_c = std::log(c);
+  result.localisation = std::exp(log_c + (log_sum - log_n) / p);
   const double log_total = cardinality_sum > 0.0 ? log_add(log_sum, std::log(cardinality_sum)) : log_sum;
-  result.distance = c * std::exp((log_total - log_n) / p);
+  result.distance = std::exp(log_c + (log_total - log_n) / p);
   return result;
 }
 
