@@ -9,6 +9,7 @@
 #include "imfphd/experiment/monte_carlo.hpp"
 #include "imfphd/filters/phd_filter.hpp"
 #include "imfphd/noise/filter_noise.hpp"
+#include "imfphd/sim/random.hpp"
 
 namespace imfphd {
 namespace {
@@ -66,6 +67,19 @@ void expect_same_summaries(const ExperimentResult& a, const ExperimentResult& b)
         EXPECT_EQ(x.first_run_estimates.at(k)[j].x, y.first_run_estimates.at(k)[j].x);
     }
   }
+}
+
+// Regression: the particle seed of run r was derive_seed(smc.seed, r), the simulation's seed of run
+// r whenever smc.seed equalled --seed (both 1 by default), so the particle filter replayed the
+// draws that made its measurements.
+TEST(MonteCarlo, ParticleSeedsAreApartFromTheSimulationSeeds) {
+  for (std::uint64_t seed = 0; seed < 20; ++seed)
+    for (std::uint64_t run = 0; run < 50; ++run) {
+      const std::uint64_t particles = smc_seed_for_run(seed, run);
+      for (std::uint64_t other = 0; other < 50; ++other) ASSERT_NE(particles, derive_seed(seed, other));
+      Rng simulation(derive_seed(seed, run)), filter(particles);
+      ASSERT_NE(simulation(), filter());
+    }
 }
 
 TEST(MonteCarlo, SummariesAreBitIdenticalForAnyThreadCount) {

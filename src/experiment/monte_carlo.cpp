@@ -42,7 +42,8 @@ std::vector<Entry> make_entries(const std::vector<FilterKind>& kinds, const std:
       continue;
     }
     if (sweep.empty()) {
-      entries.push_back({kind, std::string(filter_name(kind)), filter_model.smc.particles_per_target, filter_model});
+      entries.push_back(
+          {kind, std::string(filter_name(kind)), filter_model.smc.particles_per_target, filter_model});
       continue;
     }
     for (const std::size_t rho : sweep) {
@@ -55,8 +56,8 @@ std::vector<Entry> make_entries(const std::vector<FilterKind>& kinds, const std:
   return entries;
 }
 
-RunRecord run_once(const Scenario& scenario, const std::vector<Entry>& entries, const ExperimentOptions& options,
-                   std::size_t run) {
+RunRecord run_once(const Scenario& scenario, const std::vector<Entry>& entries,
+                   const ExperimentOptions& options, std::size_t run) {
   SimulatedRun sim = simulate_run(scenario, options.seed, run);
   RunRecord record;
   record.metrics.reserve(entries.size());
@@ -92,8 +93,8 @@ double cardinality_error(const ScanMetrics& s) {
 }
 
 // Reduces the completed runs' records (in run order) to one filter's summary.
-FilterSummary summarise(const Entry& entry, std::size_t f, const std::vector<std::optional<RunRecord>>& records,
-                        std::size_t n, int K) {
+FilterSummary summarise(const Entry& entry, std::size_t f,
+                        const std::vector<std::optional<RunRecord>>& records, std::size_t n, int K) {
   FilterSummary out;
   out.kind = entry.kind;
   out.name = entry.name;
@@ -147,7 +148,13 @@ FilterSummary summarise(const Entry& entry, std::size_t f, const std::vector<std
 
 }  // namespace
 
-std::uint64_t smc_seed_for_run(std::uint64_t smc_seed, std::uint64_t run) { return derive_seed(smc_seed, run); }
+std::uint64_t smc_seed_for_run(std::uint64_t smc_seed, std::uint64_t run) {
+  // A stream of the particles' own: simulate_run seeds run `run` with derive_seed(master seed, run),
+  // and the defaults (--seed 1, smc.seed = 1) made the two the same, so the particles replayed the
+  // draws that made the run's noise and clutter.
+  constexpr std::uint64_t kParticleStream = 0x7061727469636c65;  // "particle"
+  return derive_seed(derive_seed(smc_seed, kParticleStream), run);
+}
 
 ExperimentResult run_experiment(const Scenario& scenario, const ExperimentOptions& options) {
   if (options.runs == 0) throw InvalidArgument("the experiment needs at least one run");

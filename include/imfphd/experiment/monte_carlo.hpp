@@ -25,7 +25,7 @@ struct ExperimentOptions {
   // Particle sweep: when non-empty, smc-phd runs once per value of particles per expected target
   // (rho), each as its own entry named smc-phd-rho<N>.
   std::vector<std::size_t> smc_particles;
-  std::size_t threads = 1;          // worker threads; 0 means std::thread::hardware_concurrency()
+  std::size_t threads = 1;  // worker threads; 0 means std::thread::hardware_concurrency()
   MetricParameters metrics;
   // Called after each completed run with the number of runs completed so far. Calls come from
   // the worker threads but never overlap, and the count increases by one each call.
@@ -72,7 +72,9 @@ struct ExperimentResult {
 
 // The particle filter's seed in run `run` (0-based) of an experiment whose model has smc.seed =
 // `smc_seed`: run_experiment seeds every smc-phd entry of run `run` with it, so a filter built on
-// a model with this seed reproduces that run's estimates from its measurements.
+// a model with this seed reproduces that run's estimates from its measurements. It is drawn from a
+// stream apart from the simulation's (derive_seed(master seed, run)), so the particles never
+// replay the draws that made the run's measurements, even with smc.seed equal to the master seed.
 std::uint64_t smc_seed_for_run(std::uint64_t smc_seed, std::uint64_t run);
 
 // Runs the experiment on options.threads threads. The summaries are identical, bit for bit, for
