@@ -240,12 +240,79 @@ TEST(MixtureFit, DegenerateSamplesGiveValidMixtures) {
   ASSERT_EQ(fit.kept_by_components.size(), 1u);
   EXPECT_EQ(fit.kept_by_components[0], fit.mixture.size());
 
-  // Every sample identical: one component whose covariance is the floor.
-  const Matrix same = Matrix::Constant(10, 2, 3.0);
-  const MixtureFit point = fit_mixture(same, with_components(1));
-  ASSERT_NO_THROW(point.mixture.validate());
-  EXPECT_EQ(point.mixture.components[0].mean, Vector::Constant(2, 3.0));
-  EXPECT_TRUE(std::isfinite(point.log_likelihood));
+  // One axis without spread: its variance is the floor relative to the other axis's.
+  Matrix flat(40, 2);
+  for (Eigen::Index n = 0; n < 40; ++n) flat.row(n) << static_cast<double>(n % 5), 3.0;
+  const MixtureFit line = fit_mixture(flat, with_components(1));
+  ASSERT_NO_THROW(line.mixture.validate());
+  EXPECT_EQ(line.mixture.components[0].mean[1], 3.0);
+  // The floor is 1e-9 times the mean variance of the axes (2 on the first, 0 on the second).
+  EXPECT_NEAR(line.mixture.components[0].covariance(1, 1), 1e-9 * (2.0 + 0.0) / 2.0, 1e-15);
+  EXPECT_TRUE(std::isfinite(line.log_likelihood));
+}
+
+// Regression: samples all equal (0.1, whose mean is not exactly 0.1) seemed to spread by a
+// rounding step, and gave exit 0 with a log-likelihood of -1.3e10 for one of +8392 and, from 2000
+// samples, three identical components. No Gaussian fits a point: it is an error.
+TEST(MixtureFit, SamplesWithoutSpreadAreAClearError) {
+  for (const double value : {0.1, 3.0, 5e6, 1e30, 1e-50}) {
+    for (const bool zero_mean : {false, true}) {
+      if (zero_mean && value != 0.1) continue;
+      MixtureFitOptions options;
+      options.zero_mean = zero_mean;
+      const Matrix same = Matrix::Constant(100, 2, zero_mean ? 0.0 : value);
+      try {
+        fit_mixture(same, options);
+        FAIL() << "a point was fitted: " << value;
+      } catch (const InvalidArgument& e) {
+        EXPECT_NE(std::string(e.what()).find("no spread"), std::string::npos) << e.what();
+      }
+    }
+  }
+}
+
+// Regression: EM worked on the raw samples, whose whitened residuals lose the digits of x / sigma:
+// the paper's noise offset by 1e12 fitted 12 nats below the fit of the same samples about 0, and
+// by 1e14 its core of variance 0.01 came out as 6.4. The fit is about the samples' mean now.
+TEST(MixtureFit, AnOffsetMovesOnlyTheMeans) {
+  const Matrix samples = draw(paper_noise(), 5000, 17);
+  const MixtureFit about_zero = fit_mixture(samples, with_components(2));
+  for (const double offset : {5e6, 1e12, 1e14}) {
+    const Matrix shifted = samples.array() + offset;
+    const MixtureFit fit = fit_mixture(shifted, with_components(2));
+    ASSERT_EQ(fit.mixture.size(), 2u);
+    EXPECT_TRUE(fit.converged) << offset;
+    // The shifted samples keep their values only to a rounding step of the offset.
+    const double step = offset * std::numeric_limits<double>::epsilon();
+    for (std::size_t l = 0; l < 2; ++l) {
+      const auto& a = fit.mixture.components[l];
+      const auto& b = about_zero.mixture.components[l];
+      EXPECT_NEAR(a.weight, b.weight, 1e-3) << offset;
+      EXPECT_NEAR(a.covariance(0, 0) / b.covariance(0, 0), 1.0, 1e-3 + 10.0 * step / b.covariance(0, 0))
+          << offset;
+      EXPECT_NEAR(a.mean[0] - offset, b.mean[0], 1e-3 + 10.0 * step) << offset;
+    }
+    // Its log-likelihood is the samples' under the returned mixture where the returned means can
+    // hold the fit's to far below the core's sigma of 0.1 (at 5e6 a rounding step is 1e-9; at 1e14
+    // it is 0.016, and the means themselves move the log-likelihood).
+    if (offset < 1e7) {
+      const double ll = sample_log_likelihood(fit.mixture, shifted);
+      EXPECT_NEAR(fit.log_likelihood, ll, 1e-9 * std::abs(ll)) << offset;
+    }
+  }
+}
+
+// Regression: samples below the normal doubles were scaled by 2^-e, which itself overflows for e
+// below -1022 (the samples became NaN, "every component lost its support"): the documented error.
+TEST(MixtureFit, SubnormalSamplesAreTheTooSmallError) {
+  Matrix samples(4, 1);
+  samples << 1e-310, 2e-310, 3e-310, 5e-310;
+  try {
+    fit_mixture(samples, with_components(1));
+    FAIL() << "expected InvalidArgument";
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("too small"), std::string::npos) << e.what();
+  }
 }
 
 TEST(MixtureFit, RejectsBadInput) {

@@ -312,6 +312,18 @@ std::size_t largest_components(const Matrix& samples, const MixtureFitOptions& o
   return L_max;
 }
 
+// The mean of each column, summed in long double: no sum of finite doubles overflows it, and N
+// equal samples average to themselves.
+Vector column_means(const Matrix& samples) {
+  Vector mean(samples.cols());
+  for (Eigen::Index a = 0; a < samples.cols(); ++a) {
+    long double sum = 0.0L;
+    for (Eigen::Index n = 0; n < samples.rows(); ++n) sum += samples(n, a);
+    mean[a] = static_cast<double>(sum / static_cast<long double>(samples.rows()));
+  }
+  return mean;
+}
+
 // EM's sums of squares overflow for samples beyond about 1e154 and underflow below about 1e-154. The
 // fit is equivariant under scaling, so samples outside [2^-100, 2^100] in magnitude are fitted at a
 // power-of-two scale (exact in floating point) and the result is scaled back. Returns the exponent e
@@ -370,10 +382,18 @@ MixtureFit fit_mixture(const Matrix& samples, const MixtureFitOptions& options) 
   const std::size_t L_min = options.components.value_or(1);
   validate_input(samples, options);
   const std::size_t L_max = largest_components(samples, options);
-  const int exponent = scale_exponent(samples);
+  // The samples about their mean (unless the means are held at 0): EM's whitened residuals
+  // W x - W mu lose the digits of x / sigma, and a sensor's offset (a bias, UTM coordinates) made
+  // samples near 1e12 fit 12 nats below their optimum, and near 1e14 a core of variance 0.01 fit as 6.4.
+  const Vector centre = options.zero_mean ? Vector::Zero(samples.cols()) : column_means(samples);
+  const Matrix about_centre = options.zero_mean ? samples : Matrix(samples.rowwise() - centre.transpose());
+  const int exponent = scale_exponent(about_centre);
 
   FitData data;
-  data.X = exponent == 0 ? samples : Matrix(samples * std::ldexp(1.0, -exponent));
+  // Scaled entry by entry (ldexp): 2^-e itself overflows for subnormal samples (e below -1022).
+  data.X = exponent == 0
+               ? about_centre
+               : Matrix(about_centre.unaryExpr([exponent](double x) { return std::ldexp(x, -exponent); }));
   data.N = data.X.rows();
   data.d = data.X.cols();
   data.zero_mean = options.zero_mean;
@@ -389,6 +409,12 @@ MixtureFit fit_mixture(const Matrix& samples, const MixtureFitOptions& options) 
     data.floor[a] = options.covariance_floor * (v > 0.0 ? v : (s2 > 0.0 ? s2 : 1.0));
   }
   data.spread = options.zero_mean ? Matrix(data.X.transpose() * data.X / N) : covariance;
+  // No spread on any axis: a point, which no Gaussian fits (its covariance would be the floor,
+  // which is then relative to nothing).
+  if (!(data.spread.diagonal().maxCoeff() > 0.0))
+    throw InvalidArgument("fit_mixture: the samples have no spread: all " + std::to_string(data.N) +
+                          (options.zero_mean ? " are 0" : " are equal") +
+                          " on every axis, and no Gaussian fits a point");
 
   MixtureFit best;
   best.bic = std::numeric_limits<double>::infinity();
@@ -432,6 +458,7 @@ MixtureFit fit_mixture(const Matrix& samples, const MixtureFitOptions& options) 
     }
   }
   scale_back(best, exponent, data.N, data.d);
+  for (auto& c : best.mixture.components) c.mean += centre;
   return best;
 }
 
