@@ -17,7 +17,8 @@ struct Assignment {
 };
 
 // Minimum-cost assignment of min(n, m) pairs, each row and column used at most once; either
-// dimension may be 0 (then cost is 0). Throws InvalidArgument when an entry is not finite.
+// dimension may be 0 (then cost is 0). Throws InvalidArgument when an entry is not finite, or when
+// the entries' range (largest minus smallest) exceeds the largest double, as for 1e308 and -1e308.
 Assignment solve_assignment(const Matrix& cost);
 
 }  // namespace imfphd
