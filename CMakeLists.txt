@@ -28,6 +28,12 @@ target_compile_options(imfphd_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshad
                        -Wno-sign-conversion $<$<BOOL:${IMFPHD_WERROR}>:-Werror>
                        # GCC 12 reports -Wrestrict inside libstdc++'s std::string at -O3 (a known false positive).
                        $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>)
+# How the project's own code is compiled, beyond the warnings. Neither option changes a computed
+# value (outputs are byte-identical): the math functions need not set errno, so std::sqrt is one
+# instruction with no call behind it for a negative argument, and no floating-point operation is
+# taken to trap, so a comparison can become a select. Not passed on to consumers.
+add_library(imfphd_codegen INTERFACE)
+target_compile_options(imfphd_codegen INTERFACE -fno-math-errno -fno-trapping-math)
 if(IMFPHD_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)
@@ -40,7 +46,7 @@ add_library(imfphd::imfphd ALIAS imfphd)
 target_include_directories(imfphd PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
                                          $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(imfphd PUBLIC Eigen3::Eigen Threads::Threads
-                      PRIVATE $<BUILD_INTERFACE:imfphd_warnings>)
+                      PRIVATE $<BUILD_INTERFACE:imfphd_warnings> $<BUILD_INTERFACE:imfphd_codegen>)
 # The library and every program built on it agree on Eigen's memory, whatever vector units each
 # is compiled for and whether it runs under AddressSanitizer: by default Eigen aligns its types
 # to 32 bytes with AVX and 64 with AVX-512, and takes its heap blocks from plain malloc in an SSE
@@ -59,10 +65,10 @@ if(IMFPHD_BUILD_APPS)
   add_library(imfphd_cli STATIC ${IMFPHD_APP_LIB_SOURCES})
   target_include_directories(imfphd_cli PUBLIC apps/lib)
   target_link_libraries(imfphd_cli PUBLIC imfphd CLI11::CLI11 nlohmann_json::nlohmann_json
-                        PRIVATE imfphd_warnings)
+                        PRIVATE imfphd_warnings imfphd_codegen)
   add_executable(imfphd_app apps/main.cpp)
   set_target_properties(imfphd_app PROPERTIES OUTPUT_NAME imfphd)
-  target_link_libraries(imfphd_app PRIVATE imfphd_cli imfphd_warnings)
+  target_link_libraries(imfphd_app PRIVATE imfphd_cli imfphd_warnings imfphd_codegen)
   # A shared libimfphd is found next to the installed command, wherever the prefix is moved.
   set_target_properties(imfphd_app PROPERTIES INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
   install(TARGETS imfphd_app RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -16,5 +16,5 @@ foreach(name csv scenario_toml filter_scan)
   target_compile_options(fuzz_${name} PRIVATE -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all
                          -fno-omit-frame-pointer)
   target_link_options(fuzz_${name} PRIVATE -fsanitize=fuzzer,address,undefined)
-  target_link_libraries(fuzz_${name} PRIVATE imfphd imfphd_warnings)
+  target_link_libraries(fuzz_${name} PRIVATE imfphd imfphd_warnings imfphd_codegen)
 endforeach()

@@ -4,7 +4,7 @@ include(GoogleTest)
 # Every tests/test_*.cpp is part of one test binary (one link on a 2-core machine).
 file(GLOB IMFPHD_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 add_executable(imfphd_tests ${IMFPHD_TEST_SOURCES})
-target_link_libraries(imfphd_tests PRIVATE imfphd GTest::gtest GTest::gtest_main imfphd_warnings)
+target_link_libraries(imfphd_tests PRIVATE imfphd GTest::gtest GTest::gtest_main imfphd_warnings imfphd_codegen)
 if(TARGET imfphd_cli)
   target_link_libraries(imfphd_tests PRIVATE imfphd_cli)
   target_compile_definitions(imfphd_tests PRIVATE IMFPHD_CLI_PATH="$<TARGET_FILE:imfphd_app>"
@@ -46,7 +46,7 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64")
       # positive: "may be used" at -O3, "is used" in the sanitizer build).
       target_compile_options(imfphd_headers_x86_64_v${level} PRIVATE -march=x86-64-v${level}
                              $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized -Wno-uninitialized>)
-      target_link_libraries(imfphd_headers_x86_64_v${level} PRIVATE imfphd imfphd_warnings)
+      target_link_libraries(imfphd_headers_x86_64_v${level} PRIVATE imfphd imfphd_warnings imfphd_codegen)
       add_dependencies(imfphd_tests imfphd_headers_x86_64_v${level})
     endif()
   endforeach()

@@ -40,10 +40,12 @@ inline std::string cli_path() {
   return other != nullptr && *other != '\0' ? std::string(other) : std::string(IMFPHD_CLI_PATH);
 }
 
-inline CliResult run_cli(const std::string& args, const std::filesystem::path& scratch) {
+// Runs `imfphd args` with stdout and stderr kept in scratch; from the folder `cwd` when one is given.
+inline CliResult run_cli(const std::string& args, const std::filesystem::path& scratch,
+                         const std::filesystem::path& cwd = {}) {
   const auto out = scratch / "stdout.txt", err = scratch / "stderr.txt";
-  const std::string command =
-      "'" + cli_path() + "' " + args + " </dev/null >" + out.string() + " 2>" + err.string();
+  const std::string command = (cwd.empty() ? "" : "cd '" + cwd.string() + "' && ") + "'" + cli_path() + "' " +
+                              args + " </dev/null >" + out.string() + " 2>" + err.string();
   const int raw = std::system(command.c_str());
   CliResult r;
   r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;

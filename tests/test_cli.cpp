@@ -65,6 +65,27 @@ TEST(Cli, BadMeasurementFileIsRejectedWithPositionAndNoOutput) {
   EXPECT_FALSE(std::filesystem::exists(dir / "est.csv"));
 }
 
+// `--scenario paper` names the embedded scenario even beside a file called paper, and says so.
+TEST(Cli, ThePaperNameSaysWhenItShadowsAFileOfThatName) {
+  const auto dir = scratch_dir("papershadow");
+  const auto alone = run_cli("scenario show paper", dir, dir);
+  EXPECT_EQ(alone.status, 0);
+  EXPECT_EQ(alone.err, "");
+  write_text(dir / "paper", "not a scenario\n");
+  const auto shadowed = run_cli("scenario show paper", dir, dir);
+  EXPECT_EQ(shadowed.status, 0) << shadowed.err;
+  EXPECT_EQ(shadowed.out, alone.out);
+  EXPECT_NE(
+      shadowed.err.find(
+          "note: scenario show paper is the embedded paper scenario, not the file 'paper' in this folder "
+          "(pass ./paper to read the file)"),
+      std::string::npos)
+      << shadowed.err;
+  const auto file = run_cli("scenario show ./paper", dir, dir);
+  EXPECT_EQ(file.status, 1);
+  EXPECT_NE(file.err.find("./paper:1:"), std::string::npos) << file.err;
+}
+
 // A scan beyond K names where K came from: with no --scenario it is the default scenario's.
 TEST(Cli, AScanBeyondKSaysWhereKCameFrom) {
   const auto dir = scratch_dir("scanbeyondk");
