@@ -163,19 +163,23 @@ TEST(EngineExactness, TiledWorldGivesTheSameComponentsOnAnyThreadCount) {
     Engine two(model, rule);
     model.threads = 5;
     Engine five(model, rule);
+    model.threads = std::size_t{1} << 61;  // times the chunks per thread, it wrapped to 0 chunks
+    Engine huge(model, rule);
     std::size_t largest = 0;
     for (int k = 1; k <= 30; ++k) {
       const auto Z = columns(sim.measurements.at(k));
-      for (Engine* e : {&one, &two, &five}) {
+      for (Engine* e : {&one, &two, &five, &huge}) {
         e->predict();
         e->update(Z);
       }
       largest = std::max(largest, one.components().size());
       expect_same(one, two, k);
       expect_same(one, five, k);
-      for (Engine* e : {&one, &two, &five}) e->reduce();
+      expect_same(one, huge, k);
+      for (Engine* e : {&one, &two, &five, &huge}) e->reduce();
       expect_same(one, two, k);
       expect_same(one, five, k);
+      expect_same(one, huge, k);
     }
     EXPECT_GT(largest, 16u * 64u);  // enough components for 16 chunks of 64
   }

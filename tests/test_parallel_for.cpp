@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <limits>
 #include <optional>
 #include <stdexcept>
 #include <thread>
@@ -25,6 +26,10 @@ TEST(ParallelFor, PlanKeepsChunksLargeEnoughAndOneThreadSerial) {
   EXPECT_EQ(chunk_plan(300, 4).chunks, 4u);  // 300 / 64
   EXPECT_EQ(chunk_plan(300, 4).threads, 4u);
   EXPECT_EQ(chunk_plan(200, 8).threads, 3u);  // no more threads than chunks
+  for (std::size_t huge : {std::size_t{1} << 61, std::numeric_limits<std::size_t>::max()}) {
+    EXPECT_EQ(chunk_plan(10000, huge).chunks, 10000u / 64u);  // times kChunksPerThread, not wrapped
+    EXPECT_EQ(chunk_plan(10000, huge).threads, 10000u / 64u);
+  }
 }
 
 TEST(ParallelFor, ChunksTileTheRangeAndEachRunsOnce) {

@@ -8,6 +8,7 @@
 #include <atomic>
 #include <cstddef>
 #include <exception>
+#include <limits>
 #include <thread>
 #include <vector>
 
@@ -34,7 +35,10 @@ inline constexpr std::size_t kChunksPerThread = 8;
 // The plan for n items on `threads` threads, with at least min_per_chunk items per chunk.
 inline ChunkPlan chunk_plan(std::size_t n, std::size_t threads, std::size_t min_per_chunk = 64) {
   if (threads <= 1 || n < 2 * min_per_chunk) return {};
-  const std::size_t chunks = std::min(n / min_per_chunk, threads * kChunksPerThread);
+  // Saturated: a huge thread count (say 2^61) wrapped the product to 0 chunks, and chunk 0 then
+  // wrote past the callers' per-chunk results.
+  const std::size_t most = std::numeric_limits<std::size_t>::max() / kChunksPerThread;
+  const std::size_t chunks = std::min(n / min_per_chunk, std::min(threads, most) * kChunksPerThread);
   return {chunks, std::min(threads, chunks)};
 }
 

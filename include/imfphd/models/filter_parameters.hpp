@@ -39,7 +39,9 @@ struct SmcParameters {
 
 // How a filter runs, not what it computes: the output is identical for any thread count.
 struct ExecutionParameters {
-  std::size_t threads = 1;  // worker threads for the GM filters' update (1: the calling thread only)
+  // Worker threads for the GM filters' scan: 1 is the calling thread only, 0 one per hardware
+  // thread; at most as many as the CPUs the process may use run at once, whatever the count.
+  std::size_t threads = 1;
 };
 
 }  // namespace imfphd
