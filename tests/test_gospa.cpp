@@ -276,6 +276,28 @@ TEST(Gospa, LocalisationIsTheLeastOverPairsInsideTheCutOffAtHighOrder) {
   }
 }
 
+// A scan of thousands of estimates beside a missed target, in both orientations: the refinement
+// of the pairs inside c (which a pair at d >= c sets off) is solved on the smaller side, and still
+// gives the least localisation. (Its square form had taken 5 s for 2,000 estimates, 99 s for 4,000.)
+TEST(Gospa, ManyEstimatesBesideAMissedTargetPairTheNearestInsideTheCutOff) {
+  std::mt19937 rng(3);
+  Matrix X(2, 3);
+  X << 20, 5000, -7000, 20, 5000, 300;
+  Matrix Y = random_points(rng, 2, 3000, 100.0);
+  Y.array() += 100.0;  // over [0, 200]^2, around the first target only
+  const double c = 20.0, p = 20.0;
+  double nearest = std::numeric_limits<double>::infinity();
+  for (Eigen::Index j = 0; j < Y.cols(); ++j) nearest = std::min(nearest, (Y.col(j) - X.col(0)).norm());
+  ASSERT_LT(nearest, c);
+  for (bool swapped : {false, true}) {
+    const GospaResult r = swapped ? gospa(Y, X, c, p) : gospa(X, Y, c, p);
+    EXPECT_EQ(r.assigned_count, 1);
+    EXPECT_NEAR(r.localisation, std::pow(nearest, p), 1e-9 * std::pow(nearest, p));
+    EXPECT_EQ(swapped ? r.false_count : r.missed_count, 2);
+    EXPECT_EQ(swapped ? r.missed_count : r.false_count, 2999);
+  }
+}
+
 TEST(Gospa, LargeOrdersWorkUpToWhereThePartsOverflow) {
   Matrix X(2, 2), Y(2, 1);
   X << 0, 100, 0, 0;

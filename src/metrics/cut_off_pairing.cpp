@@ -109,16 +109,23 @@ CutOffPairing gospa_pairing(const Matrix& D, double c, double p) {
     }
   }
   if (k > 0 && outer && top > kNegInf) {
-    // The k pairs inside c found again by themselves, on their costs divided by the largest: a
-    // square problem with n - k dummy columns for the rows left out and m - k dummy rows for the
-    // columns, entries in [0, k + 1]. A pair at d >= c and a dummy paired with a dummy cost k + 1,
-    // more than the first pairing's k pairs (each at most 1), so neither is in the optimum.
+    // The k pairs inside c found again by themselves, on their costs divided by the largest, in
+    // [0, 1]. The smaller side's points (rows when n <= m) are all assigned, against the other
+    // side's points and as many dummies as the smaller side has points beyond k, each costing 0:
+    // so at least k real pairs, and no more unless extra ones cost 0 too (then the result is
+    // dropped below). A pair at d >= c costs k + 1, more than the first pairing's k inside pairs
+    // together, so it is in no optimum. The problem is min(n, m) by max(n, m) + min(n, m) - k,
+    // where a square one with dummies on both sides took O((n + m)^3): minutes for a scan of
+    // thousands of estimates beside one missed target.
     const auto kk = static_cast<Eigen::Index>(k);
-    const Eigen::Index N = n + m - kk;
+    const bool by_rows = n <= m;
+    const Eigen::Index dummies = (by_rows ? n : m) - kk;
     const double cap = static_cast<double>(k + 1);
-    Matrix M = Matrix::Constant(N, N, cap);
-    M.block(0, m, n, n - kk).setZero();
-    M.block(n, 0, m - kk, m).setZero();
+    Matrix M = by_rows ? Matrix::Constant(n, m + dummies, cap) : Matrix::Constant(n + dummies, m, cap);
+    if (by_rows)
+      M.rightCols(dummies).setZero();
+    else
+      M.bottomRows(dummies).setZero();
     for (Eigen::Index j = 0; j < m; ++j)
       for (Eigen::Index i = 0; i < n; ++i)
         if (D(i, j) < c) M(i, j) = std::min(std::exp(logs(i, j) - top), cap);
