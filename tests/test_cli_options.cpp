@@ -109,6 +109,14 @@ TEST(CliOptions, OptionsThatCannotGoTogetherAreBadCommandLines) {
       {"run --runs 1 --filters gmphd-nominal --smc-particles 100 --out " + (dir / "r").string(),
        "--smc-particles: needs smc-phd in --filters"},
       {"simulate --out " + (dir / "afile").string(), "exists and is not a folder"},
+      // The other way round: a folder where a file is to be written.
+      {"track --meas " + (dir / "sim" / "meas.csv").string() + " --out " + (dir / "sim").string(),
+       "--out: '" + (dir / "sim").string() + "' is a folder; a file name is needed here"},
+      {"eval --truth " + (dir / "sim" / "truth.csv").string() + " --est " +
+           (dir / "sim" / "truth.csv").string() + " --out " + (dir / "sim").string(),
+       "--out: '" + (dir / "sim").string() + "' is a folder"},
+      {"bench --tiles 1 --out " + (dir / "sim").string(),
+       "--out: '" + (dir / "sim").string() + "' is a folder"},
   };
   for (const auto& c : cases) {
     const auto r = run_cli(c.args, dir);

@@ -138,7 +138,7 @@ void add_bench_command(CLI::App& app) {
     const std::filesystem::path out(opts->out);
     const std::filesystem::path dir = out.parent_path().empty() ? "." : out.parent_path();
     if (!opts->out.empty()) {
-      check_output_file(out);
+      check_output_file_option("--out", out);
       if (!opts->no_figure)
         for (const char* name : {"bench.dat", "bench.gp", "bench.png", "bench.svg"}) {
           if (out.filename() == name)

@@ -68,7 +68,7 @@ void add_eval_command(CLI::App& app) {
                                        "write next to it");
       out = std::filesystem::path(opts->est).replace_extension(".metrics.csv");
     }
-    check_output_file(out);
+    check_output_file_option(opts->out.empty() ? "the default output" : "--out", out);
     reject_same_file(opts->out.empty() ? "the default output" : "--out", out, "--truth", opts->truth);
     reject_same_file(opts->out.empty() ? "the default output" : "--out", out, "--est", opts->est);
     if (opts->scans == 0)

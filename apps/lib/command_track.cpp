@@ -45,7 +45,7 @@ void add_track_command(CLI::App& app) {
   cmd->callback([opts, scenario_option] {
     const FilterKind kind = parse_filter_option("--filter", opts->filter);
     if (!opts->out.empty()) {
-      check_output_file(opts->out);
+      check_output_file_option("--out", opts->out);
       reject_same_file("--out", opts->out, "--meas", opts->meas);
       reject_same_file("--out", opts->out, "--scenario", scenario_file(opts->scenario));
     }

@@ -1,5 +1,6 @@
 #pragma once
-// Per-scan metrics as CSV: k,ospa,ospa_loc,ospa_card,gospa,gospa_loc,gospa_missed,gospa_false,card_true,card_est.
+// Per-scan metrics as CSV:
+// k,ospa,ospa_loc,ospa_card,gospa,gospa_loc,gospa_missed,gospa_false,card_true,card_est.
 #include <ostream>
 
 #include "imfphd/metrics/run_metrics.hpp"

@@ -9,6 +9,7 @@
 #include <system_error>
 
 #include "imfphd/core/error.hpp"
+#include "imfphd/io/atomic_file.hpp"
 #include "imfphd/metrics/run_metrics.hpp"
 
 namespace imfphd::cli {
@@ -147,6 +148,13 @@ void check_metric_options(double c, double p) {
   } catch (const InvalidArgument& e) {
     throw CLI::ValidationError("--c, --p", e.what());
   }
+}
+
+void check_output_file_option(const std::string& option, const std::filesystem::path& out) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(out, ec))
+    throw CLI::ValidationError(option, in_quotes(out.string()) + " is a folder; a file name is needed here");
+  check_output_file(out);
 }
 
 }  // namespace imfphd::cli
