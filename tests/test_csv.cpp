@@ -195,6 +195,20 @@ TEST(CsvReader, RejectsBadDoublesAtTheirColumnQuotingTheText) {
   }
 }
 
+// Below the smallest double a number reads as the nearest one, as strtod and the scenario files
+// read it: from_chars reports it out of range, like a number beyond the largest.
+TEST(CsvReader, NumbersBelowTheSmallestDoubleReadAsTheNearest) {
+  const auto rows = read_all("1e-400,-1e-400,4e-320,2.5e-324,1e-323\n");
+  std::istringstream in;
+  CsvReader reader(in, "n.csv");
+  EXPECT_EQ(reader.to_double(rows[0], 0, "a"), 0.0);
+  EXPECT_EQ(reader.to_double(rows[0], 1, "b"), 0.0);
+  EXPECT_TRUE(std::signbit(reader.to_double(rows[0], 1, "b")));
+  EXPECT_EQ(reader.to_double(rows[0], 2, "c"), 4e-320);
+  EXPECT_EQ(reader.to_double(rows[0], 3, "d"), std::strtod("2.5e-324", nullptr));
+  EXPECT_EQ(reader.to_double(rows[0], 4, "e"), 1e-323);
+}
+
 TEST(CsvReader, RejectsNonIntegers) {
   for (const std::string text : {"1.5", "1.0", "x", "", "1e3", "99999999999999999999"}) {
     const auto rows = read_all("0," + text + "\n");

@@ -1,5 +1,8 @@
 #include "imfphd/io/csv.hpp"
 
+#include <locale.h>  // newlocale, strtod_l (POSIX)
+#include <stdlib.h>
+
 #include <algorithm>
 #include <array>
 #include <cerrno>
@@ -176,8 +179,18 @@ double CsvReader::to_double(const CsvRow& row, std::size_t field, std::string_vi
     fail(row, field, "not a number in column '" + column_name + "': " + quote_text(text));
   }
   if (ec == std::errc::result_out_of_range) {
-    fail(row, field,
-         "number out of the range of double in column '" + column_name + "': " + quote_text(text));
+    // from_chars reports underflow as out of range too. A number below the smallest double reads as
+    // the nearest one (0 or a subnormal), as strtod and the scenario files read it; only a number
+    // beyond the largest is an error.
+    // strtod_l in the C locale: a user's locale may read the decimal point as something else.
+    static const locale_t c_locale = newlocale(LC_ALL_MASK, "C", static_cast<locale_t>(nullptr));
+    const double nearest = c_locale != static_cast<locale_t>(nullptr)
+                               ? strtod_l(std::string(digits).c_str(), nullptr, c_locale)
+                               : HUGE_VAL;
+    if (!(std::abs(nearest) <= 1.0))
+      fail(row, field,
+           "number out of the range of double in column '" + column_name + "': " + quote_text(text));
+    value = nearest;
   }
   if (!std::isfinite(value)) {
     fail(row, field, "NaN or infinity not allowed in column '" + column_name + "': " + quote_text(text));
