@@ -209,6 +209,15 @@ TEST(Cli, AScenarioTheCsvFilesCannotHoldIsRejectedAtItsMatrix) {
   EXPECT_FALSE(std::filesystem::exists(dir / "r" / "summary.md"));
   const auto shown = run_cli("scenario show " + (dir / "one_d.toml").string(), dir);
   EXPECT_EQ(shown.status, 0) << shown.err;
+  // eval reads only K from the scenario, so its shape does not matter (the paper's K = 100).
+  write_text(dir / "truth.csv", "k,id,px,vx,py,vy\n100,1,0,0,0,0\n");
+  write_text(dir / "est.csv", "k,px,py\n100,0,0\n");
+  const auto eval =
+      run_cli("eval --truth " + (dir / "truth.csv").string() + " --est " + (dir / "est.csv").string() +
+                  " --scenario " + (dir / "one_d.toml").string() + " --out " + (dir / "m.csv").string(),
+              dir);
+  EXPECT_EQ(eval.status, 0) << eval.err;
+  EXPECT_NE(eval.out.find("scans 100"), std::string::npos) << eval.out;
 }
 
 TEST(Cli, FitNoisePrintsAScenarioNoiseBlock) {

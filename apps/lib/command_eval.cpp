@@ -74,7 +74,9 @@ void add_eval_command(CLI::App& app) {
     if (opts->scans == 0)
       reject_same_file(opts->out.empty() ? "the default output" : "--out", out, "--scenario",
                        scenario_file(opts->scenario));
-    const int K = opts->scans > 0 ? opts->scans : load_scenario(opts->scenario).scans;
+    // Only K is read from the scenario, so any state and measurement size will do.
+    const int K =
+        opts->scans > 0 ? opts->scans : load_scenario(opts->scenario, "--scenario", ScenarioShape{}).scans;
     const std::string origin = opts->scans > 0
                                    ? "--scans"
                                    : scans_origin("--scenario", opts->scenario, scenario_option->count() > 0);

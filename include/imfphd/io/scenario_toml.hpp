@@ -19,7 +19,7 @@ struct ScenarioShape {
   Eigen::Index measurement_dim = 0;  // the rows of measurement.H
   std::string why;
   static ScenarioShape csv_files() {
-    return {4, 2, "the CSV files (truth.csv: px, vx, py, vy; meas.csv: x, y)"};
+    return {4, 2, "the command line's CSV format (truth.csv: px, vx, py, vy; meas.csv: x, y)"};
   }
 };
 
