@@ -292,8 +292,8 @@ class GmPhdEngine {
 
   // Labels are inherited (a component's missed-detection and detection terms keep its label), so
   // two reported components can carry one label. The heavier keeps it and the lighter takes a fresh
-  // one, which then stays with it: the labels of one scan's estimates are distinct, and a label
-  // names one track. (Copies of one component, w >= 1.5, share its label.)
+  // one, which then stays with it: the labels of the estimates after a reduce() are distinct, and
+  // a label names one track. (Copies of one component, w >= 1.5, share its label.)
   void distinguish_reported_labels() {
     const auto& order = reported_;
     // (label, rank in the report): sorted, each label's first entry is its heaviest holder.

@@ -50,6 +50,8 @@ class GmPhdFilter : public PhdFilter {
  public:
   virtual std::vector<IntensityComponent> intensity() const = 0;
   // Replaces the intensity (for example a prior); components without a label get fresh ones.
+  // Components may share a label (one track's mixture): extract() reports them as they are until
+  // the next reduce() (or step()) gives the lighter reported ones fresh labels.
   // Throws InvalidArgument, leaving the intensity as it was, unless every component has a finite
   // weight >= 0, a finite mean of the state dimension and a symmetric positive-definite covariance,
   // and its per-model moments are empty or, where the filter carries them (IMF-GM-PHD under a
