@@ -1,8 +1,11 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 
 #include "imfphd/core/error.hpp"
+#include "imfphd/metrics/gospa.hpp"
+#include "imfphd/metrics/ospa.hpp"
 #include "imfphd/metrics/run_metrics.hpp"
 
 namespace imfphd {
@@ -115,6 +118,36 @@ TEST(RunMetrics, EvaluateScanMatchesOspaAndGospa) {
   EXPECT_EQ(s.gospa_false, g.false_targets);
   EXPECT_EQ(s.true_cardinality, 2.0);
   EXPECT_EQ(s.estimated_cardinality, 3.0);
+}
+
+// evaluate_scan shares one pairing between the two metrics: every part equals the separate
+// calls', bit for bit, over sizes (empty sides included), orders (the log domain at high p) and
+// scans where the GOSPA pairing is refined beside a pair at d >= c.
+TEST(RunMetrics, EvaluateScanSharesThePairingWithoutChangingABit) {
+  std::mt19937 rng(5);
+  std::uniform_int_distribution<int> size(0, 7);
+  std::uniform_real_distribution<double> at(0.0, 100.0);
+  const auto points = [&](int count) {
+    Matrix P(2, count);
+    for (int j = 0; j < count; ++j) P.col(j) << at(rng), at(rng);
+    return P;
+  };
+  for (int t = 0; t < 3000; ++t) {
+    const Matrix X = points(size(rng)), Y = points(size(rng));
+    MetricParameters params;
+    params.c = t % 3 == 0 ? 5.0 : 20.0;
+    params.p = t % 4 == 0 ? 200.0 : (t % 4 == 1 ? 20.0 : 1.0 + t % 3);
+    const ScanMetrics s = evaluate_scan(X, Y, params);
+    const OspaResult o = ospa(X, Y, params.c, params.p);
+    const GospaResult g = gospa(X, Y, params.c, params.p);
+    ASSERT_EQ(s.ospa, o.distance) << t;
+    ASSERT_EQ(s.ospa_localisation, o.localisation) << t;
+    ASSERT_EQ(s.ospa_cardinality, o.cardinality) << t;
+    ASSERT_EQ(s.gospa, g.distance) << t;
+    ASSERT_EQ(s.gospa_localisation, g.localisation) << t;
+    ASSERT_EQ(s.gospa_missed, g.missed) << t;
+    ASSERT_EQ(s.gospa_false, g.false_targets) << t;
+  }
 }
 
 TEST(RunMetrics, EmptyRunHasZeroMean) {

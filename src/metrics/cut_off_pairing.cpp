@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstddef>
 #include <limits>
+#include <utility>
 
 namespace imfphd {
 namespace {
@@ -89,7 +90,11 @@ double CutOffPairing::log_sum(const Matrix& distances, double c, bool below_cut_
 }
 
 CutOffPairing gospa_pairing(const Matrix& D, double c, double p) {
-  CutOffPairing out = cut_off_pairing(D, c, p);
+  return gospa_pairing(D, c, p, cut_off_pairing(D, c, p));
+}
+
+CutOffPairing gospa_pairing(const Matrix& D, double c, double p, CutOffPairing first_pairing) {
+  CutOffPairing out = std::move(first_pairing);
   const Eigen::Index n = D.rows(), m = D.cols();
   const Matrix logs = out.in_log_domain() ? out.log_cost : log_costs(D, c, p);
   // The first pairing's pairs inside c (k of them, the largest log cost top) and whether it also

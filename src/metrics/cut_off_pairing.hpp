@@ -4,6 +4,8 @@
 // c) it is found again on rescaled costs and its sums are taken in the log domain.
 #include "imfphd/core/types.hpp"
 #include "imfphd/metrics/assignment.hpp"
+#include "imfphd/metrics/gospa.hpp"
+#include "imfphd/metrics/ospa.hpp"
 
 namespace imfphd {
 
@@ -30,6 +32,15 @@ CutOffPairing cut_off_pairing(const Matrix& D, double c, double p);
 // found again among themselves, on their own scale; and their sums are taken in the log domain
 // when their largest cost is below the normal doubles.
 CutOffPairing gospa_pairing(const Matrix& D, double c, double p);
+// The same from `first`, cut_off_pairing(D, c, p) already found (OSPA's pairing).
+CutOffPairing gospa_pairing(const Matrix& D, double c, double p, CutOffPairing first);
+
+// ospa() and gospa() from their checked arguments, the distances D (n x m, not both empty for
+// OSPA) and their pairings: evaluate_scan finds OSPA's pairing once for both.
+void check_ospa_arguments(double c, double p);
+void check_gospa_arguments(double c, double p);
+OspaResult ospa_of_pairing(const Matrix& D, double c, double p, const CutOffPairing& pairing);
+GospaResult gospa_of_pairing(const Matrix& D, double c, double p, const CutOffPairing& pairing);
 
 // p log(min(d, c) / c) for every distance d, without the quotient's underflow.
 Matrix log_costs(const Matrix& D, double c, double p);

@@ -10,20 +10,27 @@
 
 namespace imfphd {
 
-GospaResult gospa(const Matrix& X, const Matrix& Y, double c, double p) {
+void check_gospa_arguments(double c, double p) {
   if (!(c > 0.0) || !std::isfinite(c)) throw InvalidArgument("gospa: cut-off c must be finite and > 0");
   if (!(p >= 1.0) || !std::isfinite(p)) throw InvalidArgument("gospa: order p must be finite and >= 1");
   if (!std::isfinite(std::pow(c, p)))
     throw InvalidArgument("gospa: c^p exceeds the largest double (c = " + format_number(c) + ", p = " +
                           format_number(p) + "), and the parts are p-th powers: choose a smaller c or p");
+}
+
+GospaResult gospa(const Matrix& X, const Matrix& Y, double c, double p) {
+  check_gospa_arguments(c, p);
   const Matrix D = pairwise_distances(X, Y);
-  const int n = static_cast<int>(X.cols());
-  const int m = static_cast<int>(Y.cols());
   // Costs in units of c^p, (min(d, c) / c)^p in [0, 1], so that no p overflows them; the
   // p-th-power parts are scaled back by c^p only at the end, and the distance by c after the root.
   // With alpha = 2, leaving a pair unassigned costs 1/2 + 1/2 = 1 in these units, so the optimum
   // over partial assignments (d < c only) equals the full assignment on min((d / c)^p, 1).
-  const CutOffPairing pairing = gospa_pairing(D, c, p);
+  return gospa_of_pairing(D, c, p, gospa_pairing(D, c, p));
+}
+
+GospaResult gospa_of_pairing(const Matrix& D, double c, double p, const CutOffPairing& pairing) {
+  const int n = static_cast<int>(D.rows());
+  const int m = static_cast<int>(D.cols());
   const Assignment& a = pairing.assignment;
   GospaResult result;
   double localisation = 0.0;

@@ -52,21 +52,28 @@ Matrix pairwise_distances(const Matrix& X, const Matrix& Y) {
   return D;
 }
 
-OspaResult ospa(const Matrix& X, const Matrix& Y, double c, double p) {
+void check_ospa_arguments(double c, double p) {
   if (!(c > 0.0) || !std::isfinite(c)) throw InvalidArgument("ospa: cut-off c must be finite and > 0");
   if (!(p >= 1.0) || !std::isfinite(p)) throw InvalidArgument("ospa: order p must be finite and >= 1");
+}
+
+OspaResult ospa(const Matrix& X, const Matrix& Y, double c, double p) {
+  check_ospa_arguments(c, p);
   const Matrix D = pairwise_distances(X, Y);
-  const Eigen::Index n = X.cols();
-  const Eigen::Index m = Y.cols();
+  if (D.rows() == 0 && D.cols() == 0) return {};
+  return ospa_of_pairing(D, c, p, cut_off_pairing(D, c, p));
+}
+
+OspaResult ospa_of_pairing(const Matrix& D, double c, double p, const CutOffPairing& pairing) {
+  const Eigen::Index n = D.rows();
+  const Eigen::Index m = D.cols();
   OspaResult result;
-  if (n == 0 && m == 0) return result;
 
   // In units of c, every cost (min(d, c) / c)^p lies in [0, 1], so no p overflows them (c^p does
   // for c = 20 and p >= 237); the root then returns to distance units.
   const double max_nm = static_cast<double>(std::max(n, m));
   const double cardinality_sum = static_cast<double>(std::abs(m - n));
   result.cardinality = c * std::pow(cardinality_sum / max_nm, 1.0 / p);
-  const CutOffPairing pairing = cut_off_pairing(D, c, p);
   if (!pairing.in_log_domain()) {
     const double localisation_sum = pairing.assignment.cost;
     result.localisation = c * std::pow(localisation_sum / max_nm, 1.0 / p);

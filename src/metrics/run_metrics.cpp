@@ -3,7 +3,9 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <utility>
 
+#include "cut_off_pairing.hpp"
 #include "imfphd/core/error.hpp"
 
 namespace imfphd {
@@ -59,8 +61,20 @@ Matrix estimate_positions(const std::vector<TargetEstimate>& estimates,
 }
 
 ScanMetrics evaluate_scan(const Matrix& X, const Matrix& Y, const MetricParameters& params) {
-  const OspaResult o = ospa(X, Y, params.c, params.p);
-  const GospaResult g = gospa(X, Y, params.c, params.p);
+  // ospa() and gospa() on one distance matrix and one solve of the pairing they share (the
+  // assignment, O(n^2 m), is most of a dense scan's cost).
+  check_ospa_arguments(params.c, params.p);
+  const Matrix D = pairwise_distances(X, Y);  // (the errors in ospa()'s order, then gospa()'s)
+  check_gospa_arguments(params.c, params.p);
+  OspaResult o;
+  GospaResult g;
+  if (D.rows() > 0 || D.cols() > 0) {
+    CutOffPairing first = cut_off_pairing(D, params.c, params.p);
+    o = ospa_of_pairing(D, params.c, params.p, first);
+    g = gospa_of_pairing(D, params.c, params.p, gospa_pairing(D, params.c, params.p, std::move(first)));
+  } else {
+    g = gospa_of_pairing(D, params.c, params.p, gospa_pairing(D, params.c, params.p));
+  }
   ScanMetrics s;
   s.ospa = o.distance;
   s.ospa_localisation = o.localisation;
