@@ -31,11 +31,19 @@ Matrix rescaled_costs(const Matrix& log_cost, double shift, double n) {
 
 }  // namespace
 
+namespace {
+
+// log min(d, c) - log c, not log(min(d, c) / c): the quotient of d = 1e-200 and c = 1e200
+// underflows to 0, and below the normal doubles it has lost digits.
+double log_cost_of(double d, double c, double log_c, double p) {
+  return d >= c ? 0.0 : p * (std::log(d) - log_c);
+}
+
+}  // namespace
+
 Matrix log_costs(const Matrix& D, double c, double p) {
-  // log min(d, c) - log c, not log(min(d, c) / c): the quotient of d = 1e-200 and c = 1e200
-  // underflows to 0, and below the normal doubles it has lost digits.
   const double log_c = std::log(c);
-  return D.unaryExpr([log_c, c, p](double d) { return d >= c ? 0.0 : p * (std::log(d) - log_c); });
+  return D.unaryExpr([log_c, c, p](double d) { return log_cost_of(d, c, log_c, p); });
 }
 
 double log_add(double a, double b) {
@@ -96,7 +104,12 @@ CutOffPairing gospa_pairing(const Matrix& D, double c, double p) {
 CutOffPairing gospa_pairing(const Matrix& D, double c, double p, CutOffPairing first_pairing) {
   CutOffPairing out = std::move(first_pairing);
   const Eigen::Index n = D.rows(), m = D.cols();
-  const Matrix logs = out.in_log_domain() ? out.log_cost : log_costs(D, c, p);
+  // Each pair's log cost, from the first pairing's matrix when it has one, else computed where it
+  // is read: a matrix of them all was one more n x m (512 MB for a scan of 8,000 by 8,000).
+  const double log_c = std::log(c);
+  const auto logs = [&](Eigen::Index i, Eigen::Index j) {
+    return out.in_log_domain() ? out.log_cost(i, j) : log_cost_of(D(i, j), c, log_c, p);
+  };
   // The first pairing's pairs inside c (k of them, the largest log cost top) and whether it also
   // pairs points at d >= c.
   std::size_t k = 0;
@@ -167,7 +180,8 @@ CutOffPairing gospa_pairing(const Matrix& D, double c, double p, CutOffPairing f
     const int j = out.assignment.row_to_col[static_cast<std::size_t>(i)];
     if (j != kUnassigned && D(i, j) < c) largest = std::max(largest, logs(i, j));
   }
-  if (!out.in_log_domain() && largest > kNegInf && largest < kLowestNormalLog) out.log_cost = logs;
+  if (!out.in_log_domain() && largest > kNegInf && largest < kLowestNormalLog)
+    out.log_cost = log_costs(D, c, p);
   return out;
 }
 
