@@ -224,6 +224,9 @@ std::size_t replay(const fs::path& dir, FuzzBody body) {
 //   basic string, a backslash followed by U+0427 reached the same branch through toml++'s
 //   line-ending-backslash check; that, and a non-ASCII character first after a line-ending
 //   backslash, are now rejected first.
+// - regressions/fuzz_scenario_toml/toml_unreachable_quote_after_a_values_point: `p_S = 0.'"` and
+//   U+FEFB; the scan took the quote after the value's point for a dotted key's string, toml++ read
+//   on through the value and tested U+FEFB. A '.' now opens a string only where a key stands.
 TEST(FileRobustness, KeptFuzzInputsReplayCleanly) {
   GTEST_FLAG_SET(death_test_style, "threadsafe");
   const auto run = [&](const std::string& target, FuzzBody body) {

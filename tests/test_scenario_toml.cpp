@@ -585,7 +585,10 @@ TEST(ScenarioToml, QuoteInsideATokenOpensNoString) {
     std::string text;
     std::size_t column;
   };
-  for (const Case& c : {Case{"se=0xTargetx\"\xEF\xBB\xB7\n", 14}, Case{"a = 0xZ\"\xC3\xA9\"\n", 9}}) {
+  // After a value's point too (the kept fuzz input toml_unreachable_quote_after_a_values_point):
+  // there a '.' separates no key parts.
+  for (const Case& c : {Case{"se=0xTargetx\"\xEF\xBB\xB7\n", 14}, Case{"a = 0xZ\"\xC3\xA9\"\n", 9},
+                        Case{"a = 0.'\"\xEF\xBB\xBB\n", 9}, Case{"a = [1, 0.'\xC3\xA9']\n", 12}}) {
     try {
       (void)parse_scenario_toml(c.text, "q.toml");
       ADD_FAILURE() << "accepted: " << c.text;
@@ -597,7 +600,10 @@ TEST(ScenarioToml, QuoteInsideATokenOpensNoString) {
   }
   std::string text = scenario_to_toml(paper_scenario());
   text.replace(text.find("name = \"paper\""), 14, "\"name\" = \"p\xc3\xa4per\"");
-  text += "\n[extra]\nlist = [ \"\xc3\xa9\", '\xc3\xbc' ]\ninline = { \"k\xc3\xa9\" = \"\xc3\xa9\" }\n";
+  text +=
+      "\n[extra]\nlist = [ \"\xc3\xa9\", '\xc3\xbc' ]\ninline = { \"k\xc3\xa9\" = \"\xc3\xa9\", a.'\xc3\xa9' "
+      "= 1 }\n"
+      "[extra.'\xc3\xa9']\nk.\"\xc3\xbc\" = 2\n";
   try {
     EXPECT_EQ(parse_scenario_toml(text, "ok.toml").name, "p\xc3\xa4per");
   } catch (const ParseError& e) {

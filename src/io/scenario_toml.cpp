@@ -719,9 +719,27 @@ void reject_non_ascii_outside_strings(std::string_view text, const std::string& 
   // A quote opens a string only where a key or value can start (line start, or after = [ , { .).
   // A quote inside a bare token such as `0xZ"` opens nothing for toml++, which reads on through
   // the token, so what follows it is checked like any other text.
-  char last = '\n';  // the last character outside strings, spaces and tabs on this line
+  // A '.' separates the parts of a dotted key (a.'b') only where a key stands: before a line's
+  // '=', in a table header, or in an inline table before its '='. After a value's point
+  // (`p_S = 0.'`) a quote opens nothing for toml++, which reads on through the value.
+  char last = '\n';           // the last character outside strings, spaces and tabs on this line
+  std::string open_brackets;  // the '[' and '{' open where the scan is
+  bool key_position = true;
   const auto opens_here = [&] {
-    return last == '\n' || std::string_view("=[,{.").find(last) != std::string_view::npos;
+    if (last == '.') return key_position;
+    return last == '\n' || std::string_view("=[,{").find(last) != std::string_view::npos;
+  };
+  const auto track_structure = [&](char c) {
+    if (c == '=') {
+      key_position = false;
+    } else if (c == '[' || c == '{') {
+      open_brackets.push_back(c);
+      if (c == '{') key_position = true;
+    } else if (c == ']' || c == '}') {
+      if (!open_brackets.empty()) open_brackets.pop_back();
+    } else if (c == ',') {
+      key_position = !open_brackets.empty() && open_brackets.back() == '{';
+    }
   };
   while (i < text.size()) {
     const char c = text[i];
@@ -742,10 +760,14 @@ void reject_non_ascii_outside_strings(std::string_view text, const std::string& 
       ++line;
       line_start = ++i;
       last = '\n';
+      // A header's '[' closes on its line; an array may go on over lines, its items values.
+      if (!open_brackets.empty() && open_brackets.back() == '{') open_brackets.clear();
+      key_position = open_brackets.empty();
     } else if (static_cast<unsigned char>(c) >= 0x80) {
       fail(i);
     } else {
       if (c != ' ' && c != '\t') last = c;
+      track_structure(c);
       ++i;
     }
     if (quote) last = c;  // after a string, or a quote inside a token
