@@ -40,12 +40,14 @@ inline std::string cli_path() {
   return other != nullptr && *other != '\0' ? std::string(other) : std::string(IMFPHD_CLI_PATH);
 }
 
-// Runs `imfphd args` with stdout and stderr kept in scratch; from the folder `cwd` when one is given.
+// Runs `imfphd args` with stdout and stderr kept in scratch; from the folder `cwd` when one is given,
+// with the environment's settings `env` ("NAME=value ...", as the shell reads them) when given.
 inline CliResult run_cli(const std::string& args, const std::filesystem::path& scratch,
-                         const std::filesystem::path& cwd = {}) {
+                         const std::filesystem::path& cwd = {}, const std::string& env = {}) {
   const auto out = scratch / "stdout.txt", err = scratch / "stderr.txt";
-  const std::string command = (cwd.empty() ? "" : "cd '" + cwd.string() + "' && ") + "'" + cli_path() + "' " +
-                              args + " </dev/null >" + out.string() + " 2>" + err.string();
+  const std::string command = (cwd.empty() ? "" : "cd '" + cwd.string() + "' && ") + env +
+                              (env.empty() ? "" : " ") + "'" + cli_path() + "' " + args + " </dev/null >" +
+                              out.string() + " 2>" + err.string();
   const int raw = std::system(command.c_str());
   CliResult r;
   r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;

@@ -56,13 +56,35 @@ bool have_gnuplot() {
   return cli::find_program("gnuplot").has_value();
 }
 
+// gnuplot is started from a scratch folder, so a program found through a relative PATH entry is
+// handed out as an absolute path (relative, the start failed with no message and no figure).
+TEST(CliOutputs, AProgramOnARelativePathEntryIsFoundAsAnAbsolutePath) {
+  const auto dir = scratch_dir("outputs-relative-path");
+  fs::create_directories(dir / "relbin");
+  write_text(dir / "relbin" / "someprogram", "#!/bin/sh\n");
+  fs::permissions(dir / "relbin" / "someprogram", fs::perms::owner_all);
+  const fs::path before = fs::current_path();
+  const char* old_path = std::getenv("PATH");
+  const std::string saved = old_path != nullptr ? old_path : "";
+  fs::current_path(dir);
+  ::setenv("PATH", "relbin", 1);
+  const auto found = cli::find_program("someprogram");
+  ::setenv("PATH", saved.c_str(), 1);
+  fs::current_path(before);
+  ASSERT_TRUE(found.has_value());
+  EXPECT_TRUE(found->is_absolute()) << found->string();
+  EXPECT_TRUE(fs::equivalent(*found, dir / "relbin" / "someprogram"));
+  fs::remove_all(dir);
+}
+
 TEST(CliOutputs, SimulateReplacesNeitherFileWhenOneCannotBeWritten) {
   const auto dir = scratch_dir("outputs-simulate");
   fs::create_directories(dir / "sd" / "meas.csv");
   write_text(dir / "sd" / "truth.csv", "OLD\n");
   const auto r = run_cli("simulate --out " + (dir / "sd").string(), dir);
-  EXPECT_EQ(r.status, 1);
-  EXPECT_NE(r.err.find("meas.csv: it is a directory"), std::string::npos) << r.err;
+  EXPECT_EQ(r.status, 2) << "a folder where an output file goes is a bad --out";
+  EXPECT_NE(r.err.find("--out: '" + (dir / "sd" / "meas.csv").string() + "' is a folder"), std::string::npos)
+      << r.err;
   EXPECT_EQ(read_text(dir / "sd" / "truth.csv"), "OLD\n");
   EXPECT_EQ(files_under(dir / "sd"), (std::vector<std::string>{"meas.csv", "truth.csv"}));
 }
@@ -74,8 +96,10 @@ TEST(CliOutputs, RunChecksItsOutputsBeforeTheExperimentAndLeavesTheFolderAlone) 
   auto r = run_cli("run --scenario " + scenario.string() +
                        " --runs 2 --filters imf-gmphd,gmphd-matched --out " + (dir / "rr").string(),
                    dir);
-  EXPECT_EQ(r.status, 1);
-  EXPECT_NE(r.err.find("summary.md: it is a directory"), std::string::npos) << r.err;
+  EXPECT_EQ(r.status, 2) << "a folder where an output file goes is a bad --out";
+  EXPECT_NE(r.err.find("--out: '" + (dir / "rr" / "summary.md").string() + "' is a folder"),
+            std::string::npos)
+      << r.err;
   EXPECT_TRUE(r.out.empty()) << "failed before the experiment: " << r.out;
   EXPECT_EQ(files_under(dir / "rr"), std::vector<std::string>{"summary.md"});
 

@@ -1,10 +1,12 @@
 // `imfphd bench`: time per scan of the filters on the tiled paper world (T copies side by side).
+#include <algorithm>
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <vector>
 
 #include "commands.hpp"
 #include "figures.hpp"
@@ -80,10 +82,15 @@ FigureFiles bench_figure(const std::vector<TiledBenchRow>& rows, const std::vect
       "set xlabel \"targets\"\nset ylabel \"ms per scan (median)\"\n"
       "set logscale xy\nset format x \"10^{%L}\"\nplot ";
   for (std::size_t f = 0; f < filters.size(); ++f) {
+    // In order of targets, whatever the order of --tiles, so that the line does not double back.
+    std::vector<const TiledBenchRow*> line;
     for (const auto& r : rows)
-      if (r.filter == filters[f])
-        data << f << ' ' << r.targets << ' ' << std::setprecision(9) << r.ms_per_scan_median << ' '
-             << r.ms_per_scan_p90 << '\n';
+      if (r.filter == filters[f]) line.push_back(&r);
+    std::stable_sort(line.begin(), line.end(),
+                     [](const TiledBenchRow* a, const TiledBenchRow* b) { return a->targets < b->targets; });
+    for (const TiledBenchRow* r : line)
+      data << f << ' ' << r->targets << ' ' << std::setprecision(9) << r->ms_per_scan_median << ' '
+           << r->ms_per_scan_p90 << '\n';
     data << "\n\n";
     plot += (f > 0 ? ", " : "") + std::string("'bench.dat' index ") + std::to_string(f) +
             " using 2:3 with linespoints lw 2 pt 7 title \"" + filters[f] + "\"";
@@ -113,8 +120,10 @@ void add_bench_command(CLI::App& app) {
       ->capture_default_str()
       ->check(integer_in(0, kMaxUint64));
   cmd->add_option("--min-time", opts->min_time,
-                  "Rerun a tile count (new filter, same measurements) until its runs take this many seconds; "
-                  "the median and p90 are over all their timed scans")
+                  "Rerun a tile count (new filter, same measurements) until its runs take this many seconds "
+                  "(at most " +
+                      std::to_string(kMaxBenchRuns) +
+                      " runs); the median and p90 are over all their timed scans")
       ->capture_default_str()
       ->check(number_in(0.0, true, 3600.0));
   cmd->add_option("--out", opts->out, "Write the rows as JSON to this file (and the figure next to it)")
@@ -146,7 +155,7 @@ void add_bench_command(CLI::App& app) {
                                        "'" + opts->out + "' is the name of one of the figure's files (" +
                                            "bench.dat, bench.gp, bench.png, bench.svg), written next to " +
                                            "the JSON; choose another name or pass --no-figure");
-          check_output_file(dir / name);
+          check_output_file_option("--out", dir / name);
         }
     }
     const std::vector<TiledBenchRow> rows = run_tiled_benchmark(options);
@@ -163,6 +172,18 @@ void add_bench_command(CLI::App& app) {
         std::cerr << "imfphd: figure not drawn: " << outcome.note << '\n';
       else if (stderr_is_terminal())
         std::cerr << "figure: " << (dir / "bench.png").string() << '\n';
+      files.commit();
+      // An earlier run's images would stand beside data they were not drawn from.
+      if (!outcome.drawn)
+        for (const char* name : {"bench.png", "bench.svg"}) {
+          std::error_code ec;
+          if (std::filesystem::remove(dir / name, ec))
+            std::cerr << "imfphd: removed the earlier " << (dir / name).string() << '\n';
+          else if (ec)
+            std::cerr << "imfphd: warning: cannot remove the earlier " << (dir / name).string() << " ("
+                      << ec.message() << ")\n";
+        }
+      return;
     }
     files.commit();
   });

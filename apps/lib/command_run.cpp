@@ -147,7 +147,7 @@ void add_run_command(CLI::App& app) {
     if (std::filesystem::exists(dir, ec) && !std::filesystem::is_directory(dir, ec))
       throw CLI::ValidationError("--out", "'" + opts->out + "' exists and is not a folder");
     for (const auto& path : run_output_files(dir, entry_names(options))) {
-      check_output_file(path);
+      check_output_file_option("--out", path);
       reject_same_file("--out", path, "--scenario", scenario_file(opts->scenario));
     }
     const Scenario scenario = load_scenario(opts->scenario);

@@ -14,6 +14,7 @@
 #include <iomanip>
 #include <limits>
 #include <map>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <vector>
@@ -155,10 +156,15 @@ std::string filter_colour(std::size_t i) {
 class ScratchFolder {
  public:
   ScratchFolder() {
-    std::string pattern = (fs::temp_directory_path() / "imfphd-figures-XXXXXX").string();
+    std::error_code ec;
+    const fs::path temporary = fs::temp_directory_path(ec);  // TMPDIR, when it names a folder
+    if (ec)
+      throw std::runtime_error("no temporary folder for gnuplot's scratch files (" + ec.message() +
+                               "; TMPDIR names none?)");
+    std::string pattern = (temporary / "imfphd-figures-XXXXXX").string();
     if (::mkdtemp(pattern.data()) == nullptr)
-      throw std::runtime_error("cannot create a scratch folder for the figures in " +
-                               fs::temp_directory_path().string() + " (" + std::strerror(errno) + ")");
+      throw std::runtime_error("cannot create a scratch folder for the figures in " + temporary.string() +
+                               " (" + std::strerror(errno) + ")");
     path_ = pattern;
   }
   ~ScratchFolder() {
@@ -260,7 +266,11 @@ std::optional<fs::path> find_program(const std::string& name) {
     if (dir.empty()) continue;
     const fs::path candidate = fs::path(dir) / name;
     std::error_code ec;
-    if (fs::is_regular_file(candidate, ec) && ::access(candidate.c_str(), X_OK) == 0) return candidate;
+    // Absolute, since the program is started from a scratch folder (a PATH entry may be relative).
+    if (fs::is_regular_file(candidate, ec) && ::access(candidate.c_str(), X_OK) == 0) {
+      const fs::path absolute = fs::absolute(candidate, ec);
+      if (!ec) return absolute;
+    }
   }
   return std::nullopt;
 }
@@ -384,12 +394,21 @@ FigureOutcome render_figures(const FigureFiles& figures) {
     outcome.note = "gnuplot was not found on PATH (install gnuplot-nox); the data and scripts are written";
     return outcome;
   }
-  const ScratchFolder scratch;
-  for (const auto& [name, content] : figures.files) {
-    std::ofstream out(scratch.path() / name, std::ios::binary);
-    out << content;
-    if (!out.flush()) throw std::runtime_error("cannot write " + (scratch.path() / name).string());
+  // The figures come after the work: a scratch folder that cannot be made or written costs them,
+  // not the data and scripts, which are written all the same.
+  std::optional<ScratchFolder> scratch_folder;
+  try {
+    scratch_folder.emplace();
+    for (const auto& [name, content] : figures.files) {
+      std::ofstream out(scratch_folder->path() / name, std::ios::binary);
+      out << content;
+      if (!out.flush()) throw std::runtime_error("cannot write " + (scratch_folder->path() / name).string());
+    }
+  } catch (const std::exception& e) {
+    outcome.note = std::string(e.what()) + "; the data and scripts are written";
+    return outcome;
   }
+  const ScratchFolder& scratch = *scratch_folder;
   const fs::path log = scratch.path() / "gnuplot.err";
   std::vector<std::string> failed;
   for (const std::string& name : figures.names) {

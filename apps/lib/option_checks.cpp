@@ -154,6 +154,11 @@ void check_output_file_option(const std::string& option, const std::filesystem::
   std::error_code ec;
   if (std::filesystem::is_directory(out, ec))
     throw CLI::ValidationError(option, in_quotes(out.string()) + " is a folder; a file name is needed here");
+  // A name that can only be a folder ("out/", "out/.", "out/..") is one even before it exists.
+  const std::filesystem::path name = out.filename();
+  if (!out.empty() && (name.empty() || name == "." || name == ".."))
+    throw CLI::ValidationError(option,
+                               in_quotes(out.string()) + " names a folder; a file name is needed here");
   check_output_file(out);
 }
 

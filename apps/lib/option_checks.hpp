@@ -61,8 +61,10 @@ std::string range_text(std::uint64_t lo, std::uint64_t hi);
 void reject_same_file(const std::string& out_option, const std::filesystem::path& out,
                       const std::string& in_option, const std::filesystem::path& in);
 
-// check_output_file(out), with an existing folder where a file is to be written reported as a bad
-// command line (CLI::ValidationError naming `option`, status 2) like the other bad outputs.
+// check_output_file(out), with a folder where a file is to be written (one that exists, or a name
+// that can only be a folder: "out/", "out/.", "out/..") reported as a bad command line
+// (CLI::ValidationError naming `option`, status 2) like the other bad outputs. For the files a
+// command writes inside or beside the path given, `option` is the option that placed them.
 void check_output_file_option(const std::string& option, const std::filesystem::path& out);
 
 }  // namespace imfphd::cli

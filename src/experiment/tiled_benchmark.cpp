@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "imfphd/core/error.hpp"
+#include "imfphd/filters/parallel_for.hpp"
 #include "imfphd/filters/phd_filter.hpp"
 #include "imfphd/sim/simulate.hpp"
 
@@ -48,7 +49,7 @@ std::vector<TiledBenchRow> run_tiled_benchmark(const TiledBenchOptions& options)
       TiledBenchRow row;
       row.tiles = T;
       row.filter = std::string(filter_name(kind));
-      row.threads = options.threads;
+      row.threads = usable_threads(options.threads);
       std::vector<double> ms;
       std::vector<double> phase_ms[4];  // predict, update, reduce, extract
       const auto started = Clock::now();

@@ -66,7 +66,9 @@ void fsync_directory(const fs::path& path) {
 // A target may be missing or a regular file (or a link to one); renaming over a folder fails, and
 // over a device, pipe or socket (say /dev/null) would replace that node with a plain file.
 void check_target(const fs::path& path) {
-  if (path.empty() || !path.has_filename()) throw_io_error(path, "path names no file", 0);
+  // "out/." and "out/.." name folders even where they do not exist yet.
+  if (path.empty() || !path.has_filename() || path.filename() == "." || path.filename() == "..")
+    throw_io_error(path, "path names no file", 0);
   struct stat info {};
   if (::stat(path.c_str(), &info) != 0) {
     // Missing (here or on the way) is fine: the folders get created. Anything else, say a name

@@ -17,7 +17,8 @@ struct TiledBenchOptions {
   int scans = 30;  // timed scans
   int warmup = 5;  // untimed scans just before the timed ones
   // The first scan counted as warm-up-or-timed is this one; earlier scans run untimed so the
-  // filter holds every target (all four paper targets are alive from scan 40 on).
+  // filter holds every target (all four paper targets are alive on scans 40 to 70; from scan 71
+  // on, timed when warmup + scans exceeds 30, one has died and three are).
   int first_scan = 41;
   std::vector<FilterKind> filters = {FilterKind::kImfGmPhd};
   std::size_t threads = 1;  // ExecutionParameters::threads of every filter
@@ -51,7 +52,9 @@ struct TiledBenchRow {
   double measurements_per_scan = 0.0;  // mean over the timed scans
   double components = 0.0;             // mean components held after reduction on the timed scans
   std::string filter;
-  std::size_t threads = 1;
+  std::size_t threads = 1;  // the threads the filter used: TiledBenchOptions::threads, at most usable_threads
+  // Nearest-rank quantiles of the timed scans' times (the median of an even count is the lower
+  // of the two middle times).
   double ms_per_scan_median = 0.0;
   double ms_per_scan_p90 = 0.0;
   std::size_t timed_scans = 0;           // over all runs (not written to the JSON)
