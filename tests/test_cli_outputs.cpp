@@ -162,6 +162,41 @@ TEST(CliOutputs, ReusedRunFolderKeepsNoLeftoverOfTheEarlierRunButKeepsOtherFiles
   EXPECT_FALSE(has("figures/ospa.png"));
 }
 
+// A link put in place of a filter's folder leads outside the run folder: the earlier run's files
+// are looked for through real folders only, so a file of the same name out there is kept (it was
+// removed).
+TEST(CliOutputs, ALeftoverIsNeverRemovedThroughALinkedFolder) {
+  const auto dir = scratch_dir("outputs-run-link");
+  const fs::path scenario = quick_scenario(dir);
+  const fs::path out = dir / "out";
+  const std::string base =
+      "run --scenario " + scenario.string() + " --runs 1 --no-figures --out " + out.string() + " --filters ";
+  ASSERT_EQ(run_cli(base + "imf-gmphd,gmphd-matched", dir).status, 0);
+  fs::create_directories(dir / "elsewhere");
+  write_text(dir / "elsewhere" / "per_scan.csv", "mine\n");
+  fs::remove_all(out / "imf-gmphd");
+  fs::create_directory_symlink(dir / "elsewhere", out / "imf-gmphd");
+  const auto r = run_cli(base + "gmphd-matched", dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(read_text(dir / "elsewhere" / "per_scan.csv"), "mine\n");
+  fs::remove_all(dir);
+}
+
+// In a particle sweep without imf-gmphd the estimates figure shows the first entry, named as the
+// entry is (smc-phd-rho<N>), not by its filter kind alone.
+TEST(CliOutputs, TheEstimatesFigureNamesTheSweepsEntry) {
+  const auto dir = scratch_dir("outputs-sweep-name");
+  const fs::path scenario = quick_scenario(dir);
+  const auto r = run_cli("run --scenario " + scenario.string() +
+                             " --runs 1 --no-figures --filters smc-phd --smc-particles 20,40 --out " +
+                             (dir / "out").string(),
+                         dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const std::string script = read_text(dir / "out" / "figures" / "estimates.gp");
+  EXPECT_NE(script.find("smc-phd-rho20 position estimates"), std::string::npos) << script;
+  fs::remove_all(dir);
+}
+
 TEST(CliOutputs, NotesGoToStderrOnlyWhenItIsATerminal) {
   const auto dir = scratch_dir("outputs-stderr");
   const fs::path scenario = quick_scenario(dir);

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cmath>
 #include <limits>
 
@@ -115,6 +116,18 @@ TEST(MixtureFit, SameSeedGivesIdenticalFit) {
   MixtureFitOptions options;
   options.seed = 42;
   expect_same(fit_mixture(samples, options), fit_mixture(samples, options));
+}
+
+// The cancel flag is read before every EM step: set, the fit throws Cancelled; clear, it changes
+// nothing.
+TEST(MixtureFit, ACancelFlagStopsTheFitAndAClearOneChangesNothing) {
+  const Matrix samples = draw(paper_noise(), 3000, 2);
+  MixtureFitOptions options;
+  std::atomic<bool> cancel{true};
+  options.cancel = &cancel;
+  EXPECT_THROW(fit_mixture(samples, options), Cancelled);
+  cancel = false;
+  expect_same(fit_mixture(samples, options), fit_mixture(samples, MixtureFitOptions{}));
 }
 
 TEST(MixtureFit, FixedLEqualsThatLInsideTheBicSearch) {

@@ -7,6 +7,7 @@
 
 #include "imfphd/core/error.hpp"
 #include "imfphd/experiment/monte_carlo.hpp"
+#include "imfphd/filters/parallel_for.hpp"
 #include "imfphd/filters/phd_filter.hpp"
 #include "imfphd/noise/filter_noise.hpp"
 #include "imfphd/sim/random.hpp"
@@ -150,6 +151,32 @@ TEST(MonteCarlo, CancelledBeforeStartCompletesNoRun) {
   const ExperimentResult result = run_experiment(short_scenario(), options);
   EXPECT_EQ(result.runs_completed, 0u);
   EXPECT_TRUE(result.cancelled);
+}
+
+// A cancel during the noise fit ends the experiment at its next EM step, with no run and no fit
+// (the fit of a million samples ran on for minutes after Ctrl-C, unable to see the flag).
+TEST(MonteCarlo, CancelledDuringTheNoiseFitStopsTheFit) {
+  const std::atomic<bool> cancel{true};
+  Scenario s = short_scenario();
+  s.noise_fit.oracle = false;
+  s.noise_fit.samples = 2000;
+  ExperimentOptions options = small_options(3, 1);
+  options.cancel = &cancel;
+  const ExperimentResult result = run_experiment(s, options);
+  EXPECT_TRUE(result.cancelled);
+  EXPECT_EQ(result.runs_completed, 0u);
+  EXPECT_TRUE(result.noise_fit.mixture.components.empty()) << "the fit stopped";
+  ASSERT_EQ(result.filters.size(), 2u);
+  EXPECT_EQ(result.filters[1].name, "imf-gmphd");
+}
+
+// The runs use at most the CPUs the process may run on (more only share the cores and inflate
+// every run's time), and no more threads than runs; the result says how many it used.
+TEST(MonteCarlo, UsesNoMoreThreadsThanCpusOrRuns) {
+  const Scenario s = short_scenario();
+  EXPECT_EQ(run_experiment(s, small_options(3, 64)).threads, std::min<std::size_t>(3, usable_threads(64)));
+  EXPECT_EQ(run_experiment(s, small_options(1, 2)).threads, 1u);
+  EXPECT_GE(run_experiment(s, small_options(2, 0)).threads, 1u);
 }
 
 TEST(MonteCarlo, CancellationStopsBetweenRunsAndKeepsACompletedPrefix) {

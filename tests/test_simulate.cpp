@@ -3,6 +3,7 @@
 #include <cmath>
 #include <limits>
 #include <set>
+#include <string>
 
 #include "imfphd/core/error.hpp"
 #include "imfphd/sim/simulate.hpp"
@@ -15,6 +16,24 @@ TEST(Simulate, ScenarioShortenedBelowATargetsLifeIsRejectedNotOverrun) {
   s.scans = 60;  // targets 2-4 live until scan 100
   EXPECT_THROW(generate_truth(s), InvalidArgument);
   EXPECT_THROW(simulate_run(s, 1, 0), InvalidArgument);
+}
+
+// x0 and F are finite, but F^k x0 can overflow: the truth then names the target and the scan
+// (run failed later in the filter, "measurement 8 has a non-finite coordinate", naming neither).
+TEST(Simulate, TruthThatOverflowsNamesTheTargetAndTheScan) {
+  Scenario s = paper_scenario();
+  s.targets.resize(1);
+  s.targets[0].initial_state << 1.7e308, 1e308, 20.0, 1.0;
+  try {
+    (void)simulate_run(s, 1, 0);
+    FAIL() << "an overflowing truth was simulated";
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(
+        std::string(e.what()).find("target " + std::to_string(s.targets[0].id) + ": its true state at scan " +
+                                   std::to_string(s.targets[0].born + 1) + " is not finite"),
+        std::string::npos)
+        << e.what();
+  }
 }
 
 // Regression: a box from -1.5e308 to 1.5e308 is valid (finite bounds, upper > lower), but its

@@ -26,6 +26,7 @@
 #include "figures.hpp"
 #include "imfphd/core/error.hpp"
 #include "imfphd/experiment/monte_carlo.hpp"
+#include "imfphd/filters/thread_pool.hpp"
 #include "imfphd/io/atomic_file.hpp"
 #include "interrupt.hpp"
 #include "option_checks.hpp"
@@ -89,9 +90,11 @@ void add_run_command(CLI::App& app) {
   cmd->add_option("--runs", opts->runs, "Monte Carlo runs")
       ->capture_default_str()
       ->check(integer_in(1, kMaxRuns));
-  cmd->add_option("--threads", opts->threads,
-                  "Worker threads (default: hardware concurrency, " +
-                      std::to_string(std::thread::hardware_concurrency()) + ")")
+  cmd->add_option(
+         "--threads", opts->threads,
+         "Worker threads, each running whole runs; at most the CPUs the process may run on (default: "
+         "those, " +
+             std::to_string(hardware_threads()) + ")")
       ->check(integer_in(1, kMaxThreads));
   cmd->add_option("--seed", opts->seed, "Master seed (run i draws from a seed derived from it and i)")
       ->capture_default_str()
@@ -167,9 +170,7 @@ void add_run_command(CLI::App& app) {
     progress.finish();
     RunContext context;
     context.scenario_source = opts->scenario;
-    context.threads =
-        options.threads > 0 ? options.threads : std::max<std::size_t>(1, std::thread::hardware_concurrency());
-    context.threads = std::min(context.threads, options.runs);
+    context.threads = result.threads;
     context.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
     const char* signal_name = InterruptGuard::signal_number() == SIGTERM ? "SIGTERM" : "SIGINT";

@@ -309,7 +309,7 @@ FigureFiles experiment_figures(const ExperimentResult& result) {
     const FilterSummary* shown = &result.filters.front();
     for (const FilterSummary& f : result.filters)
       if (f.kind == FilterKind::kImfGmPhd) shown = &f;
-    const std::string name(filter_name(shown->kind));
+    const std::string name = shown->name.empty() ? std::string(filter_name(shown->kind)) : shown->name;
     add("estimates.dat", estimates_dat(shown->first_run_estimates, shown->kind));
     bool any_estimate = false;
     for (int k = 1; k <= shown->first_run_estimates.scan_count(); ++k)

@@ -338,6 +338,12 @@ std::vector<std::string> remove_stale_run_files(const std::filesystem::path& dir
     const fs::path path = dir / name;
     std::error_code ec;
     if (!fs::is_regular_file(fs::symlink_status(path, ec))) continue;
+    // Through real folders only: a link put in place of a filter's folder would lead outside.
+    bool inside = true;
+    for (fs::path folder = fs::path(name).parent_path(); inside && !folder.empty();
+         folder = folder.parent_path())
+      inside = fs::is_directory(fs::symlink_status(dir / folder, ec));
+    if (!inside) continue;
     if (!input.empty() && fs::equivalent(path, input, ec)) continue;
     if (!fs::remove(path, ec) && ec) failed.push_back(path.string() + " (" + ec.message() + ")");
     for (fs::path folder = fs::path(name).parent_path(); !folder.empty(); folder = folder.parent_path())

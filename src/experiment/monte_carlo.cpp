@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "imfphd/core/error.hpp"
+#include "imfphd/filters/parallel_for.hpp"
 #include "imfphd/filters/phd_filter.hpp"
 #include "imfphd/noise/filter_noise.hpp"
 #include "imfphd/sim/random.hpp"
@@ -156,6 +157,23 @@ std::uint64_t smc_seed_for_run(std::uint64_t smc_seed, std::uint64_t run) {
   return derive_seed(derive_seed(smc_seed, kParticleStream), run);
 }
 
+namespace {
+
+// The summaries of an experiment that completed no run: each entry named, with no figures.
+std::vector<FilterSummary> empty_summaries(const std::vector<Entry>& entries) {
+  std::vector<FilterSummary> out;
+  for (const Entry& entry : entries) {
+    FilterSummary empty;
+    empty.kind = entry.kind;
+    empty.name = entry.name;
+    empty.smc_particles = entry.smc_particles;
+    out.push_back(std::move(empty));
+  }
+  return out;
+}
+
+}  // namespace
+
 ExperimentResult run_experiment(const Scenario& scenario, const ExperimentOptions& options) {
   if (options.runs == 0) throw InvalidArgument("the experiment needs at least one run");
   if (scenario.scans < 1) throw InvalidArgument("the scenario has no scans");
@@ -167,16 +185,27 @@ ExperimentResult run_experiment(const Scenario& scenario, const ExperimentOption
   result.runs_requested = options.runs;
   result.seed = options.seed;
   result.metrics = options.metrics;
-  result.noise_fit = fit_scenario_noise(scenario);
+  // A cancel during the noise fit (which can take minutes) ends the experiment at once, with no run.
+  bool fit_cancelled = false;
+  try {
+    result.noise_fit = fit_scenario_noise(scenario, options.cancel);
+  } catch (const Cancelled&) {
+    fit_cancelled = true;
+  }
   TrackingModel filter_model = scenario.model;
-  filter_model.measurement.noise = result.noise_fit.mixture;
+  if (!fit_cancelled) filter_model.measurement.noise = result.noise_fit.mixture;
   const std::vector<Entry> entries = make_entries(kinds, options.smc_particles, filter_model);
+  if (fit_cancelled) {
+    result.cancelled = true;
+    result.filters = empty_summaries(entries);
+    return result;
+  }
   // Build every filter once before starting, so a filter that cannot be built fails fast and clearly.
   for (const Entry& entry : entries) (void)make_filter(entry.kind, entry.model);
 
-  std::size_t threads = options.threads;
-  if (threads == 0) threads = std::max<std::size_t>(1, std::thread::hardware_concurrency());
-  threads = std::min(threads, options.runs);
+  std::size_t threads = options.threads == 0 ? hardware_threads() : usable_threads(options.threads);
+  threads = std::clamp<std::size_t>(threads, 1, options.runs);
+  result.threads = threads;
 
   // Runs are handed out in increasing order and every handed-out run is finished, so the
   // completed runs are always 0..next-1, even when cancelled.
@@ -219,13 +248,7 @@ ExperimentResult run_experiment(const Scenario& scenario, const ExperimentOption
   result.runs_completed = next;
   result.cancelled = next < options.runs;
   if (result.runs_completed == 0) {
-    for (const Entry& entry : entries) {
-      FilterSummary empty;
-      empty.kind = entry.kind;
-      empty.name = entry.name;
-      empty.smc_particles = entry.smc_particles;
-      result.filters.push_back(std::move(empty));
-    }
+    result.filters = empty_summaries(entries);
     return result;
   }
   result.first_run = std::move(records[0]->simulated);

@@ -8,7 +8,7 @@
 
 namespace imfphd {
 
-MixtureFit fit_scenario_noise(const Scenario& scenario) {
+MixtureFit fit_scenario_noise(const Scenario& scenario, const std::atomic<bool>* cancel) {
   const GaussianMixture& truth = scenario.model.measurement.noise;
   const NoiseFitConfig& config = scenario.noise_fit;
   if (config.oracle) {
@@ -28,6 +28,7 @@ MixtureFit fit_scenario_noise(const Scenario& scenario) {
   options.max_components = config.max_components;
   options.zero_mean = config.zero_mean;
   options.seed = config.seed;
+  options.cancel = cancel;
   try {
     return fit_mixture(samples, options);
   } catch (const InvalidArgument& e) {

@@ -268,9 +268,15 @@ Run start_co_centred(const FitData& data, std::size_t L, double low, double high
   return run;
 }
 
+void throw_if_cancelled(const std::atomic<bool>* cancel) {
+  if (cancel != nullptr && cancel->load(std::memory_order_relaxed)) throw Cancelled("fit_mixture: cancelled");
+}
+
 // EM steps until converged or `limit` M-steps in all.
-void advance(const FitData& data, Run& run, std::size_t limit, double tolerance) {
+void advance(const FitData& data, Run& run, std::size_t limit, double tolerance,
+             const std::atomic<bool>* cancel) {
   while (!run.converged && run.iterations < limit) {
+    throw_if_cancelled(cancel);
     const bool changed = m_step(data, run.resp, -run.log_p, run.params, run.reseeds_left);
     ++run.iterations;
     const double next = e_step(data, run.params, run.resp, run.log_p);
@@ -429,8 +435,9 @@ MixtureFit fit_mixture(const Matrix& samples, const MixtureFitOptions& options) 
     Run winner;
     for (std::size_t r = 0; r < restarts; ++r) {
       Rng rng(derive_seed(derive_seed(options.seed, L), r));
+      throw_if_cancelled(options.cancel);
       Run run = start_run(data, L, rng);
-      advance(data, run, screening, options.tolerance);
+      advance(data, run, screening, options.tolerance, options.cancel);
       if (r == 0 || run.log_likelihood > winner.log_likelihood) winner = std::move(run);
     }
     // Two ladders of spreads: 1/10 to 10 times the overall spread, and 1/1000 to 1 times, for a
@@ -440,10 +447,10 @@ MixtureFit fit_mixture(const Matrix& samples, const MixtureFitOptions& options) 
     if (L > 1)
       for (const auto& [low, high] : {std::pair{-1.0, 1.0}, std::pair{-3.0, 0.0}}) {
         Run run = start_co_centred(data, L, low, high);
-        advance(data, run, screening, options.tolerance);
+        advance(data, run, screening, options.tolerance, options.cancel);
         if (run.log_likelihood > winner.log_likelihood) winner = std::move(run);
       }
-    advance(data, winner, options.max_iterations, options.tolerance);
+    advance(data, winner, options.max_iterations, options.tolerance, options.cancel);
     const auto p =
         mixture_parameter_count(winner.params.size(), static_cast<std::size_t>(data.d), options.zero_mean);
     const double bic = -2.0 * winner.log_likelihood + static_cast<double>(p) * std::log(N);

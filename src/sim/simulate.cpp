@@ -4,6 +4,9 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <string>
+
+#include "imfphd/core/error.hpp"
 
 namespace imfphd {
 
@@ -15,6 +18,11 @@ Truth generate_truth(const Scenario& scenario) {
   for (const auto& target : scenario.targets) {
     Vector x = target.initial_state;
     for (int k = target.born; k <= target.dies; ++k) {
+      // x0 and F are finite (validate), but F^k x0 can overflow: that truth cannot be measured nor scored.
+      if (!x.allFinite())
+        throw InvalidArgument("target " + std::to_string(target.id) + ": its true state at scan " +
+                              std::to_string(k) +
+                              " is not finite (motion.F carries x0 beyond the largest double)");
       truth.scans[static_cast<std::size_t>(k - 1)].push_back({target.id, x});
       x = F * x;
     }
@@ -51,10 +59,16 @@ MeasurementHistory generate_measurements(const Scenario& scenario, const Truth& 
 
   MeasurementHistory history;
   history.scans.reserve(truth.scans.size());
-  for (const auto& live : truth.scans) {
+  for (std::size_t k = 0; k < truth.scans.size(); ++k) {
     std::vector<Vector> Z;
-    for (const auto& target : live)
-      if (uniform01(rng) < sensor.p_D) Z.push_back(sensor.H * target.x + noise(rng));
+    for (const auto& target : truth.scans[k])
+      if (uniform01(rng) < sensor.p_D) {
+        Z.push_back(sensor.H * target.x + noise(rng));
+        if (!Z.back().allFinite())
+          throw InvalidArgument("target " + std::to_string(target.id) + ": its measurement at scan " +
+                                std::to_string(k + 1) +
+                                " is not finite (H x + noise beyond the largest double)");
+      }
     std::poisson_distribution<long> count(clutter.rate);
     const long clutter_count = clutter.rate > 0.0 ? count(rng) : 0;
     for (long c = 0; c < clutter_count; ++c) {

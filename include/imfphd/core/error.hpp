@@ -13,6 +13,12 @@ class InvalidArgument : public std::invalid_argument {
   using std::invalid_argument::invalid_argument;
 };
 
+// Work stopped because the caller's cancel flag was set (say, on Ctrl-C); it produced nothing.
+class Cancelled : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
 // Position in a text input, 1-based; 0 means unknown.
 struct SourceLocation {
   std::string file;

@@ -25,7 +25,10 @@ struct ExperimentOptions {
   // Particle sweep: when non-empty, smc-phd runs once per value of particles per expected target
   // (rho), each as its own entry named smc-phd-rho<N>.
   std::vector<std::size_t> smc_particles;
-  std::size_t threads = 1;  // worker threads; 0 means std::thread::hardware_concurrency()
+  // Worker threads, each running whole runs; 0 means one per CPU the process may run on. At most
+  // that many are used (hardware_threads(): more would only share the cores and inflate every
+  // run's timing), nor more than the runs.
+  std::size_t threads = 1;
   MetricParameters metrics;
   // Called after each completed run with the number of runs completed so far. Calls come from
   // the worker threads but never overlap, and the count increases by one each call.
@@ -63,6 +66,7 @@ struct ExperimentResult {
   // cover exactly these runs.
   std::size_t runs_completed = 0;
   bool cancelled = false;
+  std::size_t threads = 0;  // the worker threads used (0 when cancelled before any started)
   std::uint64_t seed = 0;
   MetricParameters metrics;
   MixtureFit noise_fit;                // the mixture every filter used, with its fit record

@@ -3,6 +3,7 @@
 // by EM (ALGORITHMS.md section 6): k-means++ restarts and two co-centred starts (components about one
 // centre, different spreads), a covariance floor, optional zero means, and the number of components L
 // chosen by BIC when it is not given.
+#include <atomic>
 #include <cstddef>
 #include <cstdint>
 #include <optional>
@@ -28,6 +29,10 @@ struct MixtureFitOptions {
   // per axis keeps the fit independent of each axis's units; with v_a ~ 30 the default adds 3e-8,
   // far below a 0.01-variance component.
   double covariance_floor = 1e-9;
+  // When set, read before every EM step: once it holds true the fit throws Cancelled. A large fit
+  // (millions of samples, many components) can take minutes, and a caller stopping on Ctrl-C
+  // should not have to wait for it.
+  const std::atomic<bool>* cancel = nullptr;
 };
 
 struct MixtureFit {
@@ -49,7 +54,8 @@ struct MixtureFit {
 // fitted covariance beyond the largest double or a variance below the smallest normal one, or bad
 // options. Components that lose their support (sum of responsibilities < d + 1) are re-seeded at the
 // worst-explained sample, and dropped if they collapse again, so the result may have fewer
-// components than asked for; it always passes GaussianMixture::validate().
+// components than asked for; it always passes GaussianMixture::validate(). Throws Cancelled when
+// options.cancel is set to true during the fit.
 MixtureFit fit_mixture(const Matrix& samples, const MixtureFitOptions& options);
 
 // BIC's free-parameter count p for L components of dimension d.
