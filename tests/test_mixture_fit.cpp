@@ -400,6 +400,52 @@ TEST(MixtureFit, ExtremeMagnitudesAreFittedAsTheSameShape) {
   EXPECT_NEAR(large.log_likelihood, ll, 1e-8 * std::abs(ll));
 }
 
+// Convergence is judged per sample, so the fit in other units is the same fit, scaled (judged
+// relative to |logL|, which grows by N d log(unit), samples in units of 1e-20 and 1e20 stopped
+// early: weights 0.508 / 0.297 / 0.195 against 0.478 / 0.333 / 0.189, 1.1 nats lower).
+TEST(MixtureFit, TheFitInOtherUnitsIsTheSameFitScaled) {
+  const GaussianMixture truth{{{0.5, Vector::Zero(2), Matrix::Identity(2, 2)},
+                               {0.3, Vector{{0.8, 0.3}}, Vector{{1.5, 0.7}}.asDiagonal()},
+                               {0.2, Vector{{-0.5, 0.6}}, Vector{{0.6, 2.0}}.asDiagonal()}}};
+  const Matrix samples = draw(truth, 20000, 11);
+  const MixtureFit base = fit_mixture(samples, with_components(3));
+  for (const double unit : {1e-20, 1e20, 1000.0}) {
+    const MixtureFit scaled = fit_mixture(samples * unit, with_components(3));
+    ASSERT_EQ(scaled.mixture.size(), base.mixture.size()) << unit;
+    EXPECT_EQ(scaled.converged, base.converged) << unit;
+    EXPECT_NEAR(static_cast<double>(scaled.iterations), static_cast<double>(base.iterations), 1.0) << unit;
+    for (std::size_t l = 0; l < base.mixture.size(); ++l) {
+      EXPECT_NEAR(scaled.mixture.components[l].weight, base.mixture.components[l].weight, 1e-6) << unit;
+      EXPECT_LT((scaled.mixture.components[l].mean / unit - base.mixture.components[l].mean).norm(), 1e-5)
+          << unit;
+    }
+    const double shift = 20000.0 * 2.0 * std::log(unit);
+    EXPECT_NEAR(scaled.log_likelihood + shift, base.log_likelihood, 1e-4) << unit;
+  }
+}
+
+// An axis whose spread is far below the other's leaves a variance EM cannot hold: a clear error,
+// InvalidArgument, never a subnormal variance returned as a fit nor another exception type (a
+// subnormal Ryy passed at 1e-156; 1e80 beside 1e-80 threw std::logic_error).
+TEST(MixtureFit, AnAxisFarBelowTheOtherIsAClearError) {
+  const Matrix base = draw(paper_noise(), 500, 3);
+  for (const auto& [x_scale, y_scale] : {std::pair{1.0, 1e-156}, std::pair{1e80, 1e-80}}) {
+    Matrix samples = base;
+    samples.col(0) *= x_scale;
+    samples.col(1) *= y_scale;
+    try {
+      const MixtureFit fit = fit_mixture(samples, with_components(1));
+      // A fit is returned only where every variance is a normal double.
+      for (const auto& c : fit.mixture.components)
+        EXPECT_GE(c.covariance.diagonal().minCoeff(), std::numeric_limits<double>::min()) << y_scale;
+    } catch (const InvalidArgument& e) {
+      SUCCEED() << e.what();
+    } catch (const std::exception& e) {
+      ADD_FAILURE() << "not InvalidArgument: " << e.what();
+    }
+  }
+}
+
 TEST(MixtureFit, SamplesWhoseCovarianceOverflowsAreAClearError) {
   Matrix samples(4, 1);
   samples << 1e200, 2e200, 3e200, 5e200;

@@ -321,6 +321,29 @@ TEST(SmcPhd, NoNanWhenEveryLikelihoodUnderflows) {
   }
 }
 
+// The likelihoods' scale is the largest weighted term: a particle without weight sitting on the
+// measurement set it, every weighted likelihood (e^-1250 of it here) fell below the skip bound,
+// and the measurement counted for nothing (w_B stayed 0.1, with no estimate).
+TEST(SmcPhd, AParticleWithoutWeightDoesNotHideAMeasurement) {
+  TrackingModel model = kalman_case_model(0.01 * Matrix::Identity(2, 2));
+  model.measurement.p_D = 0.9;
+  auto filter = make_smc_phd_filter(model);
+  ParticleSet p;
+  p.x = Matrix::Zero(4, 2);
+  p.x(0, 1) = 5.0;  // B, 5 from the measurement; A, without weight, on it
+  p.w = {0.0, 1.0};
+  filter->set_particles(p);
+  MeasurementSet Z(2, 1);
+  Z << 0.0, 0.0;
+  filter->update(Z);
+  // No clutter: B explains the measurement, w_B = (1 - p_D) + p_D g / (p_D g) = 1.1.
+  EXPECT_EQ(filter->particles().w[0], 0.0);
+  EXPECT_NEAR(filter->particles().w[1], 1.1, 1e-12);
+  const auto estimates = filter->extract();
+  ASSERT_EQ(estimates.size(), 1u);
+  EXPECT_NEAR(estimates[0].x[0], 5.0, 1e-12);
+}
+
 TrackingModel small_paper_model(std::uint64_t seed) {
   TrackingModel model = paper_scenario().model;
   model.smc.particles_per_target = 300;

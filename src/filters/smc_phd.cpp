@@ -361,11 +361,14 @@ class SmcFilter final : public SmcPhdFilter {
       return;
     }
 
-    // g(z_j|x_i) = sum_u delta_u N(z_j; H x_i + mu_u, R_u) is kept as e_ij = g(z_j|x_i) / exp(c_j),
-    // c_j the largest log term log delta_u N(.) over particles and models, so the best particle
-    // has e_ij >= 1 and nothing is 0/0 when every likelihood underflows. The normaliser
-    // D_j = kappa + p_D exp(c_j) sum_i w_i e_ij is combined in the log domain, and
-    // r_j = p_D exp(c_j) / D_j turns e_ij into the update ratio p_D g / D_j.
+    // With g(z_j|x_i) = sum_u delta_u N(z_j; H x_i + mu_u, R_u), the weighted likelihood w_i g is
+    // kept as e_ij = w_i g(z_j|x_i) / exp(c_j), c_j the largest weighted log term log w_i +
+    // log delta_u N(.) over particles and models, so the best term is 1 and nothing is 0/0 when
+    // every likelihood underflows. The scale is weighted: a particle without weight (w_i = 0)
+    // that sat on z_j would otherwise set c_j, the weighted terms far below it would be skipped,
+    // and z_j would count for nothing. The normaliser D_j = kappa + p_D exp(c_j) sum_i e_ij is
+    // combined in the log domain, and r_j = p_D exp(c_j) / D_j turns e_ij into the share
+    // w_i p_D g / D_j.
     //
     // The measurements are taken in blocks, so that e holds at most about kBlockEntries values
     // (N particles by all m measurements was 3.2 GB for one scan of 20,000). Every sum runs in the
@@ -389,29 +392,35 @@ class SmcFilter final : public SmcPhdFilter {
     best_estimate_.assign(N, -1);
     best_share_.assign(N, 0.0);
     std::unordered_map<Label, double> label_share;
+    std::vector<double> log_w(N);
+    for (std::size_t i = 0; i < N; ++i)
+      log_w[i] = particles_.w[i] > 0.0 ? std::log(particles_.w[i]) : kNegInf;
     for (std::size_t j0 = 0; j0 < m; j0 += block) {
       const std::size_t B = std::min(block, m - j0);
       c.assign(B, kNegInf);
-      for (std::size_t i = 0; i < N; ++i)
+      for (std::size_t i = 0; i < N; ++i) {
+        if (log_w[i] == kNegInf) continue;
         for (std::size_t b = 0; b < B; ++b)
-          for (std::size_t u = 0; u < L; ++u) c[b] = std::max(c[b], log_term(i, u, j0 + b));
+          for (std::size_t u = 0; u < L; ++u) c[b] = std::max(c[b], log_w[i] + log_term(i, u, j0 + b));
+      }
       e.assign(N * B, 0.0);
       sum_we.assign(B, 0.0);
       for (std::size_t i = 0; i < N; ++i) {
+        if (log_w[i] == kNegInf) continue;
         double* row = e.data() + i * B;
         for (std::size_t b = 0; b < B; ++b) {
           if (c[b] == kNegInf) continue;
-          double g = 0.0;
+          double we = 0.0;
           for (std::size_t u = 0; u < L; ++u) {
-            // Below e^-700 of the best particle's likelihood a term is negligible: skip its exp.
-            const double log_ratio = log_term(i, u, j0 + b) - c[b];
-            if (log_ratio > -700.0) g += std::exp(log_ratio);
+            // Below e^-700 of the largest weighted term a term is negligible in every sum: skip its exp.
+            const double log_ratio = log_w[i] + log_term(i, u, j0 + b) - c[b];
+            if (log_ratio > -700.0) we += std::exp(log_ratio);
           }
-          row[b] = g;
-          sum_we[b] += particles_.w[i] * g;
+          row[b] = we;
+          sum_we[b] += we;
         }
       }
-      // r_j = 1 / (kappa exp(-c_j) / p_D + sum_i w_i e_ij), with the clutter term from the log
+      // r_j = 1 / (kappa exp(-c_j) / p_D + sum_i e_ij), with the clutter term from the log
       // domain (adding logs would lose sum_i w_i e_ij to rounding when c_j is huge).
       r.assign(B, 0.0);
       for (std::size_t b = 0; b < B; ++b) {
@@ -426,9 +435,7 @@ class SmcFilter final : public SmcPhdFilter {
       // the share-weighted particle sums give the extracted means.
       W.assign(B, 0.0);
       weighted_sum.setZero(M.nx, static_cast<Eigen::Index>(B));
-      const auto share_of = [&](std::size_t i, std::size_t b) {
-        return particles_.w[i] * e[i * B + b] * r[b];
-      };
+      const auto share_of = [&](std::size_t i, std::size_t b) { return e[i * B + b] * r[b]; };
       for (std::size_t i = 0; i < N; ++i) {
         double w = w_updated[i];
         for (std::size_t b = 0; b < B; ++b) {

@@ -69,7 +69,9 @@ void set_covariance(Params& params, std::size_t l, Matrix R, const Vector& floor
       return;
     }
   }
-  throw std::logic_error("fit_mixture: covariance could not be made positive definite");
+  throw InvalidArgument(
+      "fit_mixture: a fitted covariance could not be made positive definite (axes whose spreads differ by "
+      "more than a double's range, near 1e150 apart?)");
 }
 
 void resize(Params& params, std::size_t L) {
@@ -232,8 +234,11 @@ Matrix kmeanspp_assignment(const FitData& data, std::size_t L, Rng& rng, Vector&
   return resp;
 }
 
-bool converged_by(double previous, double current, double tolerance) {
-  return std::abs(current - previous) <= tolerance * std::max(1.0, std::abs(current));
+// The change per sample: a change of units shifts logL by N d log(unit) and leaves its steps
+// alone, so this is the same test in any units (relative to |logL|, the test was as many times
+// looser as that shift made logL larger: samples in units of 1e-20 stopped 1.1 nats short).
+bool converged_by(double previous, double current, double tolerance, Eigen::Index N) {
+  return std::abs(current - previous) <= tolerance * static_cast<double>(N);
 }
 
 Run start_run(const FitData& data, std::size_t L, Rng& rng) {
@@ -280,7 +285,7 @@ void advance(const FitData& data, Run& run, std::size_t limit, double tolerance,
     const bool changed = m_step(data, run.resp, -run.log_p, run.params, run.reseeds_left);
     ++run.iterations;
     const double next = e_step(data, run.params, run.resp, run.log_p);
-    run.converged = !changed && converged_by(run.log_likelihood, next, tolerance);
+    run.converged = !changed && converged_by(run.log_likelihood, next, tolerance, data.N);
     run.log_likelihood = next;
   }
 }
@@ -345,7 +350,6 @@ int scale_exponent(const Matrix& samples) {
 // The fit of samples scaled by 2^-e, back at the samples' scale: means times 2^e, covariances times
 // 2^2e, and each log-density lower by d e log 2. Throws when a covariance is then beyond double.
 void scale_back(MixtureFit& fit, int exponent, Eigen::Index N, Eigen::Index d) {
-  if (exponent == 0) return;
   for (auto& c : fit.mixture.components) {
     c.mean *= std::ldexp(1.0, exponent);
     c.covariance *= std::ldexp(1.0, 2 * exponent);
@@ -360,9 +364,13 @@ void scale_back(MixtureFit& fit, int exponent, Eigen::Index N, Eigen::Index d) {
         !is_symmetric_positive_definite(c.covariance))
       throw InvalidArgument(
           "fit_mixture: the samples' spread is too small: a fitted variance falls below the "
-          "smallest normal double (samples of magnitude 2^" +
-          std::to_string(exponent) + ")");
+          "smallest normal double (" +
+          (exponent != 0
+               ? "samples of magnitude 2^" + std::to_string(exponent)
+               : std::string("an axis whose spread is near 1e-154 or below, or far below another's")) +
+          ")");
   }
+  if (exponent == 0) return;
   const double shift = static_cast<double>(N * d * exponent) * std::log(2.0);
   fit.log_likelihood -= shift;
   fit.bic += 2.0 * shift;

@@ -22,7 +22,8 @@ struct MixtureFitOptions {
   std::uint64_t seed = 1;                 // k-means++ draws; restart i of L uses derive_seed(seed, ...)
   std::size_t restarts = 5;               // k-means++ EM runs per L (and two co-centred runs for L > 1)
   std::size_t max_iterations = 500;       // M-steps per run
-  // Converged when |logL_t - logL_{t-1}| <= tolerance * max(1, |logL_t|).
+  // Converged when |logL_t - logL_{t-1}| <= tolerance * N: a change per sample, the same in any
+  // units (logL itself shifts by N d log(unit) with them).
   double tolerance = 1e-8;
   // Relative, per axis: floor * v_a is added to R_l's diagonal entry a, where v_a is the samples'
   // variance on axis a (an axis without spread takes the mean variance of all, or 1). Relative and
