@@ -110,8 +110,10 @@ TEST(CliOutputs, RunChecksItsOutputsBeforeTheExperimentAndLeavesTheFolderAlone) 
   r = run_cli(
       "run --scenario " + scenario.string() + " --runs 1 --filters imf-gmphd --out " + (dir / "rr").string(),
       dir);
-  EXPECT_EQ(r.status, 1);
-  EXPECT_NE(r.err.find("is not a directory"), std::string::npos) << r.err;
+  EXPECT_EQ(r.status, 2) << "a file where a folder of an output goes is a bad --out";
+  EXPECT_NE(r.err.find("--out: '" + (dir / "rr" / "imf-gmphd").string() + "' is a file, where a folder of"),
+            std::string::npos)
+      << r.err;
   EXPECT_EQ(files_under(dir / "rr"), std::vector<std::string>{"imf-gmphd"});
 
   write_text(dir / "afile", "mine\n");
@@ -120,6 +122,12 @@ TEST(CliOutputs, RunChecksItsOutputsBeforeTheExperimentAndLeavesTheFolderAlone) 
   EXPECT_NE(r.err.find("--out: '" + (dir / "afile").string() + "' exists and is not a folder"),
             std::string::npos)
       << r.err;
+  EXPECT_EQ(read_text(dir / "afile"), "mine\n");
+  // A file on the way to the folder: as bad (it had status 1).
+  r = run_cli("run --scenario " + scenario.string() + " --runs 1 --out " + (dir / "afile" / "sub").string(),
+              dir);
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_NE(r.err.find("--out: '" + (dir / "afile").string() + "' is a file"), std::string::npos) << r.err;
   EXPECT_EQ(read_text(dir / "afile"), "mine\n");
 }
 

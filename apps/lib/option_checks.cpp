@@ -159,6 +159,23 @@ void check_output_file_option(const std::string& option, const std::filesystem::
   if (!out.empty() && (name.empty() || name == "." || name == ".."))
     throw CLI::ValidationError(option,
                                in_quotes(out.string()) + " names a folder; a file name is needed here");
+  // A file where one of the path's folders goes ("afile/out.csv") is as bad a path as a folder
+  // where the file goes. The nearest of its folders that exists must be a folder.
+  for (std::filesystem::path folder = out.parent_path(); !folder.empty(); folder = folder.parent_path()) {
+    const auto status = std::filesystem::status(folder, ec);
+    // Missing, or under a file (ENOTDIR): look further up.
+    const bool missing =
+        ec ? ec == std::errc::not_a_directory : status.type() == std::filesystem::file_type::not_found;
+    if (ec && !missing) break;  // unreadable: check_output_file says why
+    if (missing) {
+      if (folder == folder.parent_path()) break;
+      continue;  // made when the file is written
+    }
+    if (!std::filesystem::is_directory(status))
+      throw CLI::ValidationError(option, in_quotes(folder.string()) + " is a file, where a folder of " +
+                                             in_quotes(out.string()) + " goes");
+    break;
+  }
   check_output_file(out);
 }
 
