@@ -176,7 +176,8 @@ TEST(MonteCarlo, UsesNoMoreThreadsThanCpusOrRuns) {
   const Scenario s = short_scenario();
   EXPECT_EQ(run_experiment(s, small_options(3, 64)).threads, std::min<std::size_t>(3, usable_threads(64)));
   EXPECT_EQ(run_experiment(s, small_options(1, 2)).threads, 1u);
-  EXPECT_GE(run_experiment(s, small_options(2, 0)).threads, 1u);
+  EXPECT_EQ(run_experiment(s, small_options(2, 0)).threads,
+            std::clamp<std::size_t>(hardware_threads(), 1, 2));
 }
 
 TEST(MonteCarlo, CancellationStopsBetweenRunsAndKeepsACompletedPrefix) {

@@ -93,8 +93,8 @@ void add_run_command(CLI::App& app) {
   cmd->add_option(
          "--threads", opts->threads,
          "Worker threads, each running whole runs; at most the CPUs the process may run on (default: "
-         "those, " +
-             std::to_string(hardware_threads()) + ")")
+         "those" +
+             (hardware_threads() > 0 ? ", " + std::to_string(hardware_threads()) : std::string()) + ")")
       ->check(integer_in(1, kMaxThreads));
   cmd->add_option("--seed", opts->seed, "Master seed (run i draws from a seed derived from it and i)")
       ->capture_default_str()

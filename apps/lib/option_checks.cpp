@@ -163,10 +163,10 @@ void check_output_file_option(const std::string& option, const std::filesystem::
   // where the file goes. The nearest of its folders that exists must be a folder.
   for (std::filesystem::path folder = out.parent_path(); !folder.empty(); folder = folder.parent_path()) {
     const auto status = std::filesystem::status(folder, ec);
-    // Missing, or under a file (ENOTDIR): look further up.
+    // Under a file (ENOTDIR): look further up. Missing (ENOENT): every folder above is one.
     const bool missing =
         ec ? ec == std::errc::not_a_directory : status.type() == std::filesystem::file_type::not_found;
-    if (ec && !missing) break;  // unreadable: check_output_file says why
+    if (ec && !missing) break;  // missing, or unreadable (check_output_file says why)
     if (missing) {
       if (folder == folder.parent_path()) break;
       continue;  // made when the file is written

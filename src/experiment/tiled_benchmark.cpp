@@ -49,7 +49,10 @@ std::vector<TiledBenchRow> run_tiled_benchmark(const TiledBenchOptions& options)
       TiledBenchRow row;
       row.tiles = T;
       row.filter = std::string(filter_name(kind));
-      row.threads = usable_threads(options.threads);
+      // SMC-PHD runs on one thread; the GM filters take 0 as every CPU.
+      row.threads = kind == FilterKind::kSmcPhd ? 1
+                    : options.threads == 0      ? std::max<std::size_t>(1, hardware_threads())
+                                                : usable_threads(options.threads);
       std::vector<double> ms;
       std::vector<double> phase_ms[4];  // predict, update, reduce, extract
       const auto started = Clock::now();

@@ -351,6 +351,13 @@ int scale_exponent(const Matrix& samples) {
 // 2^2e, and each log-density lower by d e log 2. Throws when a covariance is then beyond double.
 void scale_back(MixtureFit& fit, int exponent, Eigen::Index N, Eigen::Index d) {
   for (auto& c : fit.mixture.components) {
+    // Checked at the fit's scale too: a variance that lost its digits there (an axis far below
+    // another) would be scaled back into the normal range, wrong.
+    if (exponent > 0 && !(c.covariance.diagonal().minCoeff() >= std::numeric_limits<double>::min()))
+      throw InvalidArgument(
+          "fit_mixture: the samples' spread is too small on one axis beside another: a fitted variance falls "
+          "below the smallest normal double at the samples' common scale 2^" +
+          std::to_string(exponent));
     c.mean *= std::ldexp(1.0, exponent);
     c.covariance *= std::ldexp(1.0, 2 * exponent);
     if (!c.mean.allFinite() || !c.covariance.allFinite())

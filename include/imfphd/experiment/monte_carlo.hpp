@@ -33,7 +33,8 @@ struct ExperimentOptions {
   // Called after each completed run with the number of runs completed so far. Calls come from
   // the worker threads but never overlap, and the count increases by one each call.
   std::function<void(std::size_t runs_done)> progress;
-  // When it becomes true, workers finish the run they are on and start no other.
+  // When it becomes true, the noise fit stops at its next EM step (no run starts), and workers
+  // finish the run they are on and start no other.
   const std::atomic<bool>* cancel = nullptr;
 };
 
@@ -66,10 +67,11 @@ struct ExperimentResult {
   // cover exactly these runs.
   std::size_t runs_completed = 0;
   bool cancelled = false;
-  std::size_t threads = 0;  // the worker threads used (0 when cancelled before any started)
+  std::size_t threads = 0;  // the worker threads used (0 when cancelled during the noise fit)
   std::uint64_t seed = 0;
   MetricParameters metrics;
-  MixtureFit noise_fit;                // the mixture every filter used, with its fit record
+  MixtureFit noise_fit;                // the mixture every filter used, with its fit record (empty
+                                       // when cancelled during the fit)
   std::vector<FilterSummary> filters;  // in the order of ExperimentOptions::filters
   SimulatedRun first_run;              // run 0's truth and measurements (empty when no run completed)
 };

@@ -52,7 +52,9 @@ struct TiledBenchRow {
   double measurements_per_scan = 0.0;  // mean over the timed scans
   double components = 0.0;             // mean components held after reduction on the timed scans
   std::string filter;
-  std::size_t threads = 1;  // the threads the filter used: TiledBenchOptions::threads, at most usable_threads
+  // The threads the filter used: TiledBenchOptions::threads, at most usable_threads (1 for
+  // smc-phd, which runs on one).
+  std::size_t threads = 1;
   // Nearest-rank quantiles of the timed scans' times (the median of an even count is the lower
   // of the two middle times).
   double ms_per_scan_median = 0.0;
