@@ -26,6 +26,22 @@ TEST(Cli, ScenarioShowPaperPrintsTheShippedFile) {
   EXPECT_EQ(parsed.targets.size(), 4u);
 }
 
+TEST(Cli, ScenarioShowDensePrintsTheShippedFile) {
+  const auto dir = scratch_dir("show_dense");
+  const auto r = run_cli("scenario show dense", dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(r.out, read_text(std::filesystem::path(IMFPHD_SOURCE_DIR) / "scenarios/dense.toml"));
+  const Scenario parsed = parse_scenario_toml(r.out, "stdout");
+  EXPECT_EQ(parsed.model.clutter.rate, 60.0);
+}
+
+TEST(Cli, AnUnknownScenarioNameListsTheEmbeddedOnes) {
+  const auto dir = scratch_dir("show_unknown");
+  const auto r = run_cli("scenario show no-such-world", dir);
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.err.find("paper, dense"), std::string::npos) << r.err;
+}
+
 TEST(Cli, SimulateTrackEvalPipelineFollowsTheTargets) {
   const auto dir = scratch_dir("pipeline");
   ASSERT_EQ(run_cli("simulate --scenario paper --seed 7 --run 0 --out " + dir.string(), dir).status, 0);

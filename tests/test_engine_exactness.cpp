@@ -83,6 +83,13 @@ TEST(EngineExactness, IndexedImfGmPhdEqualsBruteForceOnPaperScenario) {
   run_both(paper_model(), GmUpdateRule::kImf);
 }
 
+TEST(EngineExactness, IndexedJointImfEqualsBruteForceOnPaperScenario) {
+  run_both(paper_model(), GmUpdateRule::kImfJoint);
+  TrackingModel m = paper_scenario().model;
+  m.imf.transition = Matrix{{0.9, 0.1}, {0.2, 0.8}};
+  run_both(GmModel<4, 2>::from(m), GmUpdateRule::kImfJoint, 40);
+}
+
 TEST(EngineExactness, IndexedMixtureGmPhdEqualsBruteForceOnPaperScenario) {
   run_both(paper_model(), GmUpdateRule::kMixture);
 }
@@ -106,6 +113,7 @@ TEST(EngineExactness, IndexedEqualsBruteForceOnATiledWorldGatedThroughTheGrid) {
   run_both(GmModel<4, 2>::from(s.model), GmUpdateRule::kImf, 40, s);
   run_both(GmModel<4, 2>::from(s.model), GmUpdateRule::kMixture, 40, s);
   run_both(GmModel<4, 2>::from(with_transition), GmUpdateRule::kImf, 25, s);
+  run_both(GmModel<4, 2>::from(s.model), GmUpdateRule::kImfJoint, 40, s);
 }
 
 TEST(EngineExactness, IndexedImfWithTransitionMatrixEqualsBruteForce) {
@@ -147,6 +155,7 @@ void expect_early_prune_is_exact(GmUpdateRule rule) {
 
 TEST(EngineExactness, UpdateSkipsExactlyTheTermsPruneWouldDrop) {
   expect_early_prune_is_exact(GmUpdateRule::kImf);
+  expect_early_prune_is_exact(GmUpdateRule::kImfJoint);
   expect_early_prune_is_exact(GmUpdateRule::kMixture);
 }
 
@@ -155,7 +164,7 @@ TEST(EngineExactness, UpdateSkipsExactlyTheTermsPruneWouldDrop) {
 TEST(EngineExactness, TiledWorldGivesTheSameComponentsOnAnyThreadCount) {
   const Scenario s = tile_scenario(paper_scenario(), 9);
   const auto sim = simulate_run(s, 4, 0);
-  for (GmUpdateRule rule : {GmUpdateRule::kImf, GmUpdateRule::kMixture}) {
+  for (GmUpdateRule rule : {GmUpdateRule::kImf, GmUpdateRule::kImfJoint, GmUpdateRule::kMixture}) {
     GmModel<4, 2> model = GmModel<4, 2>::from(s.model);
     model.threads = 1;
     Engine one(model, rule);

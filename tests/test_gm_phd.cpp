@@ -339,8 +339,8 @@ TEST(GmPhd, SetIntensityRejectsInvalidComponentsAndKeepsTheIntensity) {
   cases[6].kind = FilterKind::kMixtureGmPhd;
   cases[6].c.models.assign(2, {0.5, good.m, good.P});
   cases[6].expected =
-      "set_intensity: component 2: has per-model moments, which only IMF-GM-PHD under a non-default "
-      "transition matrix carries";
+      "set_intensity: component 2: has per-model moments, which only IMF-GM-PHD (either normaliser) under "
+      "a non-default transition matrix carries";
   // Model probabilities that do not sum to 1: (0, 0) fused to a NaN mean a scan later.
   cases[7].c.models.assign(2, {0.0, good.m, good.P});
   cases[7].expected = "set_intensity: component 2: the models' theta sum to 0, not 1";

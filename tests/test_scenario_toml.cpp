@@ -333,6 +333,16 @@ TEST(ScenarioToml, ShippedPaperFileEqualsEmbeddedPaperScenario) {
   expect_same_scenario(paper_scenario(), from_file);
 }
 
+TEST(ScenarioToml, EveryEmbeddedScenarioRoundTripsAndIsShipped) {
+  for (const std::string& name : embedded_scenario_names()) {
+    const Scenario s = embedded_scenario(name);
+    EXPECT_EQ(s.name, name);
+    expect_same_scenario(s, parse_scenario_toml(scenario_to_toml(s), name + ".toml"));
+    expect_same_scenario(s, read_scenario_toml(source_dir() / "scenarios" / (name + ".toml")));
+  }
+  EXPECT_THROW(embedded_scenario("no-such-world"), InvalidArgument);
+}
+
 TEST(ScenarioToml, MissingFileIsParseErrorNamingTheFile) {
   const auto path = kDataDir / "scenarios" / "no_such_file.toml";
   try {

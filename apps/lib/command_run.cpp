@@ -84,7 +84,7 @@ void add_run_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("run",
                                  "The paper's experiment: Monte Carlo comparison of the filters by OSPA and "
                                  "GOSPA, with a summary table and figures");
-  cmd->add_option("--scenario", opts->scenario, "Embedded scenario (paper) or TOML file")
+  cmd->add_option("--scenario", opts->scenario, "Embedded scenario (paper, dense) or TOML file")
       ->capture_default_str()
       ->check(non_empty_path());
   cmd->add_option("--runs", opts->runs, "Monte Carlo runs")

@@ -13,7 +13,7 @@ void add_scenario_command(CLI::App& app) {
   scenario->require_subcommand(1);
   auto* show = scenario->add_subcommand("show", "Print a scenario (embedded name or TOML file) as TOML");
   auto name = std::make_shared<std::string>();
-  show->add_option("NAME", *name, "Embedded scenario name (paper) or a scenario file")
+  show->add_option("NAME", *name, "Embedded scenario name (paper, dense) or a scenario file")
       ->required()
       ->check(non_empty_path());
   show->callback(

@@ -25,7 +25,7 @@ struct SimulateOptions {
 void add_simulate_command(CLI::App& app) {
   auto opts = std::make_shared<SimulateOptions>();
   auto* cmd = app.add_subcommand("simulate", "Simulate one run: write truth.csv and meas.csv into a folder");
-  cmd->add_option("--scenario", opts->scenario, "Embedded scenario (paper) or TOML file")
+  cmd->add_option("--scenario", opts->scenario, "Embedded scenario (paper, dense) or TOML file")
       ->capture_default_str()
       ->check(non_empty_path());
   cmd->add_option("--seed", opts->seed, "Master seed")

@@ -30,7 +30,7 @@ void add_track_command(CLI::App& app) {
       ->required()
       ->check(non_empty_path());
   auto* scenario_option = cmd->add_option("--scenario", opts->scenario,
-                                          "Embedded scenario (paper) or TOML file: the filter's models")
+                                          "Embedded scenario (paper, dense) or TOML file: the filter's models")
                               ->capture_default_str()
                               ->check(non_empty_path());
   cmd->add_option("--filter", opts->filter, "Filter: " + filter_names())->capture_default_str();

@@ -10,7 +10,6 @@
 
 namespace imfphd::cli {
 
-std::vector<std::string> embedded_scenario_names();
 // Throws when NAME is neither an embedded scenario nor a readable, valid TOML file; the message
 // names `what`, the option or argument NAME came from. The commands that read or write the CSV
 // files need their 4-state, 2-D shape; `scenario show` takes any.

@@ -7,10 +7,11 @@
 
 namespace imfphd {
 namespace {
-constexpr std::array<std::pair<FilterKind, std::string_view>, 5> kNames{{
+constexpr std::array<std::pair<FilterKind, std::string_view>, 6> kNames{{
     {FilterKind::kGmPhdNominal, "gmphd-nominal"},
     {FilterKind::kGmPhdMatched, "gmphd-matched"},
     {FilterKind::kImfGmPhd, "imf-gmphd"},
+    {FilterKind::kImfGmPhdJoint, "imf-gmphd-joint"},
     {FilterKind::kMixtureGmPhd, "mixture-gmphd"},
     {FilterKind::kSmcPhd, "smc-phd"},
 }};

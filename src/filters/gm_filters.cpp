@@ -88,8 +88,8 @@ class GmFilter final : public GmPhdFilter {
     const std::size_t L = engine_.model().noise.size();
     if (!engine_.tracks_models())
       throw InvalidArgument(which +
-                            ": has per-model moments, which only IMF-GM-PHD under a non-default "
-                            "transition matrix carries");
+                            ": has per-model moments, which only IMF-GM-PHD (either normaliser) under a "
+                            "non-default transition matrix carries");
     if (d.models.size() != L)
       throw InvalidArgument(which + ": has per-model moments for " + std::to_string(d.models.size()) +
                             " of the model's " + std::to_string(L) + " noise components");
@@ -127,6 +127,8 @@ std::unique_ptr<GmPhdFilter> build(FilterKind kind, const TrackingModel& model) 
     }
     case FilterKind::kImfGmPhd:
       return std::make_unique<GmFilter<NX, NZ>>(kind, full, GmUpdateRule::kImf);
+    case FilterKind::kImfGmPhdJoint:
+      return std::make_unique<GmFilter<NX, NZ>>(kind, full, GmUpdateRule::kImfJoint);
     case FilterKind::kMixtureGmPhd:
       return std::make_unique<GmFilter<NX, NZ>>(kind, full, GmUpdateRule::kMixture);
     case FilterKind::kSmcPhd:

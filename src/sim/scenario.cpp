@@ -74,6 +74,29 @@ Scenario paper_scenario() {
   return s;
 }
 
+Scenario dense_scenario() {
+  Scenario s = paper_scenario();
+  s.name = "dense";
+  // 60 clutter points per scan on a 2000 x 2000 region centred on the paper's square (density
+  // 1.5e-5 per unit area), and an outlier mode ten times wider than the paper's (sigma 100), whose
+  // peak density 0.3 / (2 pi 1e4) = 4.8e-6 is near the clutter density: docs/scenario-format.md.
+  s.model.clutter.rate = 60.0;
+  s.model.clutter.region.boxes = {Box{Vector{{-900.0, -900.0}}, Vector{{1100.0, 1100.0}}}};
+  s.model.measurement.noise.components = {{0.7, Vector::Zero(2), 0.01 * Matrix::Identity(2, 2)},
+                                          {0.3, Vector::Zero(2), 1e4 * Matrix::Identity(2, 2)}};
+  return s;
+}
+
+std::vector<std::string> embedded_scenario_names() {
+  return {"paper", "dense"};
+}
+
+Scenario embedded_scenario(const std::string& name) {
+  if (name == "paper") return paper_scenario();
+  if (name == "dense") return dense_scenario();
+  throw InvalidArgument("unknown embedded scenario '" + name + "' (known: paper, dense)");
+}
+
 Scenario tile_scenario(const Scenario& base, int tiles) {
   if (tiles < 1) throw InvalidArgument("tile_scenario: tiles must be >= 1");
   base.validate();

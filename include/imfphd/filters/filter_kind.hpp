@@ -10,6 +10,7 @@ enum class FilterKind {
   kGmPhdNominal,   // GM-PHD with the mixture's dominant component as its Gaussian noise
   kGmPhdMatched,   // GM-PHD with the moment-matched Gaussian noise
   kImfGmPhd,       // IMF-GM-PHD (the paper)
+  kImfGmPhdJoint,  // IMF-GM-PHD with the joint normaliser (ALGORITHMS.md section 3b)
   kMixtureGmPhd,   // exact mixture-likelihood GM-PHD
   kSmcPhd,         // particle PHD with the exact mixture likelihood
 };

@@ -5,7 +5,9 @@
 //  - kMixture: every (component, measurement, model) becomes a component, normalised over all
 //    of them (section 4); with one noise model this is the classic GM-PHD update (section 2);
 //  - kImf: one GM-PHD update per model, normalised per model, fused per (component,
-//    measurement) with model probabilities computed in the log domain (section 3).
+//    measurement) with model probabilities computed in the log domain (section 3);
+//  - kImfJoint: the fused terms of kImf, weighted with the joint normaliser of the whole mixture
+//    likelihood (section 3b): the exact update with each pair's model terms merged at once.
 #include <algorithm>
 #include <array>
 #include <bit>
@@ -26,7 +28,7 @@
 
 namespace imfphd {
 
-enum class GmUpdateRule { kMixture, kImf };
+enum class GmUpdateRule { kMixture, kImf, kImfJoint };
 
 // Streaming log-sum-exp: the PHD normaliser kappa + p_D sum w q accumulated in the log domain.
 class LogSumAccumulator {
@@ -106,7 +108,9 @@ class GmPhdEngine {
   void set_next_label(Label label) { next_label_ = label; }
 
   // Carries per-model moments between scans only for IMF under a non-default transition matrix.
-  bool tracks_models() const { return rule_ == GmUpdateRule::kImf && !model_.default_transition; }
+  bool tracks_models() const { return fuses_models() && !model_.default_transition; }
+  // IMF, with either normaliser: one fused term per (component, measurement).
+  bool fuses_models() const { return rule_ == GmUpdateRule::kImf || rule_ == GmUpdateRule::kImfJoint; }
 
   // Survival, spawning and birth (section 2 "Predict"; section 3 steps 1-3 for IMF).
   void predict() {
@@ -194,6 +198,13 @@ class GmPhdEngine {
         log_normalisers(M, L, [&](std::size_t j, std::size_t p, double* log_terms) {
           for (std::size_t u = 0; u < L; ++u) log_terms[u] = log_w_[j] + pairs_.log_q_of(p)[u];
         });
+    } else if (rule_ == GmUpdateRule::kImfJoint) {
+      // One normaliser kappa + p_D sum_t w_t sum_u c^t_u q^u_t(z) per measurement (section 3b).
+      log_normalisers(M, 1, [&](std::size_t j, std::size_t p, double* log_terms) {
+        const Component& c = components_[j];
+        for (std::size_t u = 0; u < L; ++u)
+          log_terms[u] = log_w_[j] + log_prior_model(c, u) + pairs_.log_q_of(p)[u];
+      });
     } else {
       log_normalisers(M, 1, [&](std::size_t j, std::size_t p, double* log_terms) {
         for (std::size_t u = 0; u < L; ++u) log_terms[u] = log_w_[j] + log_delta_[u] + pairs_.log_q_of(p)[u];
@@ -504,7 +515,7 @@ class GmPhdEngine {
     for (std::size_t j = first; j < last; ++j) {
       const Component& c = components_[j];
       if (c.w * (1.0 - model_.p_D) >= T) {
-        if (rule_ == GmUpdateRule::kImf && !c.models.empty())
+        if (fuses_models() && !c.models.empty())
           out.add() = missed_detection(c);
         else {  // without per-model moments the IMF missed-detection term is this one too
           Component& o = out.add();
@@ -529,7 +540,7 @@ class GmPhdEngine {
         gains_changed = gains_changed || !s.gains[u].valid;
       }
       if (gains_changed && !any_kept<LS>(j, p0, p1, s)) continue;
-      if (rule_ == GmUpdateRule::kImf)
+      if (fuses_models())
         emit_imf<LS>(Z, j, p0, p1, s, out);
       else
         emit_mixture(Z, j, p0, p1, s, out);
@@ -568,6 +579,7 @@ class GmPhdEngine {
     for (std::size_t u = 0; u < L; ++u) s.log_prior[u] = log_prior_model(c, u);
     grow_to(s.weight, p1 - p0);
     grow_to(s.theta, (p1 - p0) * L);
+    if (rule_ == GmUpdateRule::kImfJoint) return joint_weights<LS>(j, p0, p1, s);
     for (std::size_t p = p0; p < p1; ++p) {
       const std::size_t zi = pairs_.z[p];
       const double* log_q = pairs_.log_q_of(p);
@@ -606,6 +618,45 @@ class GmPhdEngine {
       }
       s.weight[p - p0] = w;
       kept |= w >= T;  // no branch: whether a term is kept is a coin toss
+    }
+    return kept;
+  }
+
+  // Section 3b, the joint normaliser: theta^u = Lambda^u / sum_v Lambda^v as in IMF, and the
+  // weight p_D w_j sum_u Lambda^u / (kappa + p_D sum_t w_t sum_u Lambda^u_t), from log terms.
+  // Fills s.weight and s.theta for component j's pairs; true if any weight reaches T.
+  template <std::size_t LS>
+  bool joint_weights(std::size_t j, std::size_t p0, std::size_t p1, EmitScratch& s) const {
+    const std::size_t L = model_count<LS>();
+    const double T = model_.reduction.prune_threshold;
+    const double ninf = -std::numeric_limits<double>::infinity();
+    const double log_L = std::log(static_cast<double>(L));
+    bool kept = false;
+    for (std::size_t p = p0; p < p1; ++p) {
+      const double* log_q = pairs_.log_q_of(p);
+      double* theta = s.theta.data() + (p - p0) * L;
+      double peak = ninf;  // the largest log Lambda^u of a model whose update is valid
+      for (std::size_t u = 0; u < L; ++u) {
+        theta[u] = s.gains[u].valid ? s.log_prior[u] + log_q[u] : ninf;
+        peak = std::max(peak, theta[u]);
+      }
+      if (!std::isfinite(peak)) {  // no finite Lambda: not a term at all
+        s.weight[p - p0] = std::numeric_limits<double>::quiet_NaN();
+        continue;
+      }
+      const double log_scale = log_w_[j] - log_denominator_[pairs_.z[p]];
+      // sum_u Lambda^u <= L exp(peak): a weight surely below T is recorded as 0 without exp.
+      if (log_scale + peak + log_L < log_T_bound_) {
+        s.weight[p - p0] = 0.0;
+        continue;
+      }
+      double total = 0.0;
+      for (std::size_t u = 0; u < L; ++u)
+        total += theta[u] = theta[u] == peak ? 1.0 : std::exp(theta[u] - peak);
+      for (std::size_t u = 0; u < L; ++u) theta[u] /= total;
+      const double w = std::exp(log_scale + peak + std::log(total));
+      s.weight[p - p0] = w;
+      kept |= w >= T;
     }
     return kept;
   }

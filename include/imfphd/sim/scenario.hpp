@@ -20,10 +20,10 @@ struct TargetSpec {
 
 // How the filters obtain the noise mixture (ALGORITHMS.md section 6).
 struct NoiseFitConfig {
-  bool oracle = false;                   // hand the filters the true mixture
-  std::size_t samples = 10000;           // noise samples drawn from the true mixture
-  std::optional<std::size_t> components; // fixed L; empty means choose by BIC
-  std::size_t max_components = 4;        // L_max for BIC
+  bool oracle = false;                    // hand the filters the true mixture
+  std::size_t samples = 10000;            // noise samples drawn from the true mixture
+  std::optional<std::size_t> components;  // fixed L; empty means choose by BIC
+  std::size_t max_components = 4;         // L_max for BIC
   bool zero_mean = false;
   std::uint64_t seed = 1;
 };
@@ -44,6 +44,16 @@ struct Scenario {
 
 // The paper's simulation (ALGORITHMS.md section 8), embedded as scenario "paper".
 Scenario paper_scenario();
+
+// The paper's targets among six times as many clutter points per scan, on a larger region, with an
+// outlier mode ten times wider, embedded as scenario "dense" (docs/scenario-format.md says why):
+// where the paper's per-model normaliser makes false tracks (ALGORITHMS.md section 3b).
+Scenario dense_scenario();
+
+// The names of the embedded scenarios ("paper", "dense"), and the scenario of one of them;
+// embedded_scenario throws InvalidArgument for another name.
+std::vector<std::string> embedded_scenario_names();
+Scenario embedded_scenario(const std::string& name);
 
 // T copies of `base` laid side by side in a near-square grid of columns ceil(sqrt(T)): targets,
 // birth components and clutter boxes are copied and shifted by the region's extent; the clutter
