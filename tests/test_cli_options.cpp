@@ -133,7 +133,8 @@ TEST(CliOptions, UnknownCommandsOptionsAndEmptyPathsAreNamed) {
   const auto dir = scratch_dir("options-commands");
   const std::vector<BadValue> cases = {
       {"frobnicate",
-       "unknown command 'frobnicate'; commands: scenario, simulate, track, eval, fit-noise, run, bench"},
+       "unknown command 'frobnicate'; commands: scenario, simulate, track, eval, fit-noise, run, sweep, "
+       "bench"},
       {"--bogus", "unknown option '--bogus'"},
       {"", "a command is required; commands: scenario, simulate"},
       {"scenario frobnicate", "unknown command 'frobnicate'; commands: show"},

@@ -78,6 +78,7 @@ int run(int argc, char** argv) {
   add_eval_command(app);
   add_fit_noise_command(app);
   add_run_command(app);
+  add_sweep_command(app);
   add_bench_command(app);
 
   // `imfphd help [COMMAND...]` is `imfphd [COMMAND...] --help`.

@@ -181,15 +181,7 @@ void add_run_command(CLI::App& app) {
     StagedFiles files;
     stage_run_data(files, dir, result, scenario);
     const FigureFiles figures = experiment_figures(result);
-    FigureOutcome drawn;
-    if (opts->no_figures) {
-      drawn.note = "--no-figures was given; the data and scripts are in figures/";
-    } else {
-      drawn = render_figures(figures);
-      if (!drawn.drawn)
-        std::cerr << "imfphd: " << (drawn.images.empty() ? "figures skipped: " : "some figures not drawn: ")
-                  << drawn.note << '\n';
-    }
+    const FigureOutcome drawn = draw_figures(figures, opts->no_figures);
     context.figures = drawn.drawn;
     context.figures_note = drawn.note;
     stage_figures(files, dir / "figures", figures, drawn);

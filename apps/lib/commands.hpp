@@ -11,6 +11,7 @@ void add_track_command(CLI::App& app);
 void add_eval_command(CLI::App& app);
 void add_fit_noise_command(CLI::App& app);
 void add_run_command(CLI::App& app);
+void add_sweep_command(CLI::App& app);
 void add_bench_command(CLI::App& app);
 
 }  // namespace imfphd::cli

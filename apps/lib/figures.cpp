@@ -12,6 +12,7 @@
 #include <cstring>
 #include <fstream>
 #include <iomanip>
+#include <iostream>
 #include <limits>
 #include <map>
 #include <optional>
@@ -148,9 +149,13 @@ std::string short_number(double v) {
 
 const char* kColours[] = {"#1b9e77", "#d95f02", "#7570b3", "#e7298a", "#66a61e", "#e6ab02", "#a6761d"};
 
+}  // namespace
+
 std::string filter_colour(std::size_t i) {
   return kColours[i % (sizeof kColours / sizeof kColours[0])];
 }
+
+namespace {
 
 // A fresh folder under the system's temporary directory, removed with everything in it.
 class ScratchFolder {
@@ -444,6 +449,19 @@ void stage_figures(StagedFiles& files, const fs::path& dir, const FigureFiles& f
                    const FigureOutcome& outcome) {
   for (const auto& [name, content] : figures.files) files.stage(dir / name, content);
   for (const auto& [name, content] : outcome.images) files.stage(dir / name, content);
+}
+
+FigureOutcome draw_figures(const FigureFiles& figures, bool no_figures) {
+  FigureOutcome drawn;
+  if (no_figures) {
+    drawn.note = "--no-figures was given; the data and scripts are in figures/";
+    return drawn;
+  }
+  drawn = render_figures(figures);
+  if (!drawn.drawn)
+    std::cerr << "imfphd: " << (drawn.images.empty() ? "figures skipped: " : "some figures not drawn: ")
+              << drawn.note << '\n';
+  return drawn;
 }
 
 }  // namespace imfphd::cli

@@ -34,6 +34,9 @@ std::optional<std::filesystem::path> find_program(const std::string& name);
 // variable `outbase` may be set with -e to render under another name.
 std::string gnuplot_script(const std::string& name, const std::string& what, const std::string& body);
 
+// The colour of the i-th filter of a figure ("#1b9e77"), the same in every figure.
+std::string filter_colour(std::size_t i);
+
 // The paper's figures of an experiment (see the top of this file), and the tradeoff figure: mean
 // OSPA against time per scan.
 FigureFiles experiment_figures(const ExperimentResult& result);
@@ -45,6 +48,10 @@ std::vector<std::string> experiment_figure_file_names();
 // Renders every figure with gnuplot (if on PATH) in a scratch folder of its own, which it removes;
 // gnuplot's messages are kept for the note and shown only when it fails. Writes nothing else.
 FigureOutcome render_figures(const FigureFiles& figures);
+
+// render_figures, or nothing when `no_figures` (--no-figures) is set; says on stderr why figures
+// were not drawn when gnuplot could not draw them.
+FigureOutcome draw_figures(const FigureFiles& figures, bool no_figures);
 
 // Stages the data, the scripts and the rendered images in `dir`.
 void stage_figures(StagedFiles& files, const std::filesystem::path& dir, const FigureFiles& figures,

@@ -286,11 +286,6 @@ void stage_run_summaries(StagedFiles& files, const std::filesystem::path& dir, c
   files.stage(dir / "summary.md", summary_markdown(scenario, result, context));
 }
 
-namespace {
-
-// A name a run writes, relative to its folder: the top-level files, <entry>/per_scan.csv,
-// first_run/{truth,meas}.csv, first_run/<entry>/est.csv, figures/NAME.{dat,gp,png,svg}. Nothing
-// else is ever removed, whatever run_info.json says.
 bool is_run_file_name(const std::string& name) {
   const std::filesystem::path p(name);
   if (name.empty() || p.is_absolute() || p.lexically_normal().generic_string() != name) return false;
@@ -310,8 +305,6 @@ bool is_run_file_name(const std::string& name) {
   if (parts.size() == 2) return file == "per_scan.csv";
   return parts.size() == 3 && parts[0] == "first_run" && file == "est.csv";
 }
-
-}  // namespace
 
 std::vector<std::string> previous_run_files(const std::filesystem::path& dir) {
   std::vector<std::string> names;

@@ -60,6 +60,11 @@ void stage_run_data(StagedFiles& files, const std::filesystem::path& dir, const 
 void stage_run_summaries(StagedFiles& files, const std::filesystem::path& dir, const Scenario& scenario,
                          const ExperimentResult& result, RunContext& context);
 
+// A name a run writes, relative to its folder: the top-level files, <entry>/per_scan.csv,
+// first_run/{truth,meas}.csv, first_run/<entry>/est.csv, figures/NAME.{dat,gp,png,svg}. Nothing
+// else is ever removed, whatever run_info.json says.
+bool is_run_file_name(const std::string& name);
+
 // The "files" list of dir/run_info.json written by an earlier run, keeping only names a run writes
 // (<filter>/per_scan.csv, figures/NAME.png, ...); empty when there is none or it cannot be read.
 std::vector<std::string> previous_run_files(const std::filesystem::path& dir);
