@@ -38,6 +38,11 @@ if(IMFPHD_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)
 endif()
+# The checking builds (sanitizers, fuzzers) compile without the hot kernels' forced inlining
+# (IMFPHD_FLATTEN): instrumented and flattened, one test file took 17 minutes to compile.
+if(IMFPHD_SANITIZE OR IMFPHD_FUZZ)
+  add_compile_definitions(IMFPHD_NO_FLATTEN)
+endif()
 
 # Library: every source under src/ belongs to it.
 file(GLOB_RECURSE IMFPHD_SOURCES CONFIGURE_DEPENDS src/*.cpp)

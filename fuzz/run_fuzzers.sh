@@ -14,7 +14,7 @@ targets=("$@")
 build=build/fuzz
 
 command -v clang++ >/dev/null || { echo "run_fuzzers: clang++ not found (run scripts/setup.sh)" >&2; exit 1; }
-cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DIMFPHD_FUZZ=ON -DCMAKE_CXX_COMPILER=clang++ \
+cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" -DIMFPHD_FUZZ=ON -DCMAKE_CXX_COMPILER=clang++ \
   -DIMFPHD_BUILD_APPS=OFF -DIMFPHD_BUILD_TESTS=OFF -DIMFPHD_BUILD_BENCH=OFF >/dev/null
 cmake --build "$build" -j2 --target "${targets[@]}"
 

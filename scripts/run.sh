@@ -7,4 +7,4 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/build.sh release
 exec build/release/imfphd run --scenario paper --runs 200 \
-  --filters gmphd-nominal,gmphd-matched,imf-gmphd,mixture-gmphd --out out/paper "$@"
+  --filters gmphd-nominal,gmphd-matched,imf-gmphd,imf-gmphd-joint,mixture-gmphd --out out/paper "$@"

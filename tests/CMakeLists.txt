@@ -27,7 +27,8 @@ endif()
 # its fixed-size types to 32 bytes with AVX and 64 with AVX-512, which changes the layouts the
 # headers assert (a user embedding the library with -march=native compiles these). The fixed-size
 # engine and reducer are instantiated whole, so their SSE2 paths are compiled there too.
-if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64")
+# The release build compiles them; the sanitizer build skips the check (it changes no layout).
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64" AND NOT IMFPHD_SANITIZE)
   include(CheckCXXCompilerFlag)
   file(GLOB_RECURSE IMFPHD_PUBLIC_HEADERS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/include/imfphd/*.hpp)
   set(IMFPHD_EVERY_HEADER "")

@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "cli_harness.hpp"
+#include "imfphd/filters/filter_kind.hpp"
 #include "imfphd/io/estimates_csv.hpp"
 #include "imfphd/io/measurements_csv.hpp"
 #include "imfphd/io/scenario_toml.hpp"
@@ -68,6 +69,24 @@ TEST(Cli, SimulateTrackEvalPipelineFollowsTheTargets) {
   EXPECT_GT(ospa, 0.5);
   EXPECT_LT(ospa, 12.0) << "an empty estimate would score 20";
   EXPECT_NE(read_text(dir / "m.csv").find("k,ospa,ospa_loc"), std::string::npos);
+}
+
+// Without --filter, track runs the library's default filter, the exact mixture GM-PHD.
+TEST(Cli, TrackWithoutAFilterRunsTheDefaultFilter) {
+  const auto dir = scratch_dir("trackdefault");
+  ASSERT_EQ(run_cli("simulate --scenario paper --seed 3 --run 0 --out " + dir.string(), dir).status, 0);
+  const std::string meas = (dir / "meas.csv").string();
+  ASSERT_EQ(run_cli("track --meas " + meas + " --out " + (dir / "default.csv").string(), dir).status, 0);
+  ASSERT_EQ(
+      run_cli("track --meas " + meas + " --filter mixture-gmphd --out " + (dir / "mixture.csv").string(), dir)
+          .status,
+      0);
+  ASSERT_EQ(
+      run_cli("track --meas " + meas + " --filter imf-gmphd --out " + (dir / "imf.csv").string(), dir).status,
+      0);
+  EXPECT_EQ(default_filter_kind(), FilterKind::kMixtureGmPhd);
+  EXPECT_EQ(read_text(dir / "default.csv"), read_text(dir / "mixture.csv"));
+  EXPECT_NE(read_text(dir / "default.csv"), read_text(dir / "imf.csv"));
 }
 
 TEST(Cli, BadMeasurementFileIsRejectedWithPositionAndNoOutput) {

@@ -7,6 +7,7 @@
 
 #include "imfphd/filters/gm_engine.hpp"
 #include "imfphd/filters/phd_filter.hpp"
+#include "imfphd/gaussian/gaussian.hpp"
 #include "imfphd/sim/simulate.hpp"
 
 namespace imfphd {
@@ -109,6 +110,66 @@ TEST(ImfGmPhdJoint, DefaultMatrixGivesTheExactUpdateWithEachPairsModelTermsMerge
   }
   // Hence the same expected number of targets after the update.
   EXPECT_NEAR(joint.total_mass(), exact.total_mass(), 1e-12 * exact.total_mass());
+}
+
+// Under a non-default matrix the normaliser and the weights take each component's own prior model
+// probabilities c^t_u (carried in its per-model moments): w_j(z) = p_D w_j sum_u c^j_u q^u_j(z) /
+// (kappa + p_D sum_t w_t sum_u c^t_u q^u_t(z)), with q^u_j from the model-conditioned moments. So
+// the detection mass a measurement gives is below 1, which the per-model normaliser does not ensure.
+TEST(ImfGmPhdJoint, NonDefaultMatrixWeighsEachComponentWithItsOwnModelProbabilities) {
+  GmModel<4, 2> model = three_model_engine_model();
+  model.default_transition = false;
+  model.transition = Matrix{{0.8, 0.1, 0.1}, {0.2, 0.7, 0.1}, {0.1, 0.3, 0.6}};
+  const std::size_t L = 3, J = 3, M = 4;
+  const double c[3][3] = {{0.9, 0.05, 0.05}, {0.1, 0.6, 0.3}, {0.2, 0.2, 0.6}};
+  std::vector<GmComponent<4>> prior = three_priors();
+  for (std::size_t j = 0; j < J; ++j) {
+    prior[j].models.resize(L);
+    for (std::size_t u = 0; u < L; ++u) {
+      StateVector<4> shift = StateVector<4>::Zero();
+      shift << 0.5 * static_cast<double>(u), 0.0, -0.3 * static_cast<double>(u), 0.0;
+      prior[j].models[u] = {c[j][u], prior[j].m + shift, prior[j].P * (1.0 + 0.2 * static_cast<double>(u))};
+    }
+  }
+  GmPhdEngine<4, 2> joint(model, GmUpdateRule::kImfJoint);
+  ASSERT_TRUE(joint.tracks_models());
+  joint.components() = prior;  // update without predict: the carried theta are the c^j_u
+  const MeasurementColumns<2> Z = four_measurements();
+  joint.update(Z);
+
+  const Matrix H = model.H;
+  double q[3][4][3];
+  double den[4];
+  for (std::size_t i = 0; i < M; ++i) den[i] = model.kappa;
+  for (std::size_t j = 0; j < J; ++j)
+    for (std::size_t i = 0; i < M; ++i)
+      for (std::size_t u = 0; u < L; ++u) {
+        const auto& mu = prior[j].models[u];
+        const auto& n = model.noise[u];
+        const Matrix S = H * Matrix(mu.P) * H.transpose() + Matrix(n.R);
+        q[j][i][u] = std::exp(log_gaussian_pdf(Vector(Z.col(static_cast<Eigen::Index>(i))),
+                                               H * Vector(mu.m) + Vector(n.mu), S));
+        den[i] += model.p_D * prior[j].w * c[j][u] * q[j][i][u];
+      }
+  const auto& out = joint.components();
+  ASSERT_EQ(out.size(), J * (1 + M));
+  double mass[4] = {0.0, 0.0, 0.0, 0.0};
+  std::size_t k = 0;
+  for (std::size_t j = 0; j < J; ++j) {
+    ++k;  // the missed-detection term
+    for (std::size_t i = 0; i < M; ++i, ++k) {
+      double lambda = 0.0;
+      for (std::size_t u = 0; u < L; ++u) lambda += c[j][u] * q[j][i][u];
+      const double expected = model.p_D * prior[j].w * lambda / den[i];
+      EXPECT_NEAR(out[k].w, expected, 1e-10 * expected + 1e-300) << "component " << j << " measurement " << i;
+      ASSERT_EQ(out[k].models.size(), L);
+      for (std::size_t u = 0; u < L; ++u)
+        EXPECT_NEAR(out[k].models[u].theta, c[j][u] * q[j][i][u] / lambda, 1e-10)
+            << "component " << j << " measurement " << i << " model " << u;
+      mass[i] += out[k].w;
+    }
+  }
+  for (std::size_t i = 0; i < M; ++i) EXPECT_LT(mass[i], 1.0) << "measurement " << i;
 }
 
 // The joint normaliser differs from the paper's per-model one: with the same inputs, IMF's

@@ -17,7 +17,7 @@ namespace {
 struct TrackOptions {
   std::string meas;
   std::string scenario = "paper";
-  std::string filter = "imf-gmphd";
+  std::string filter = std::string(filter_name(default_filter_kind()));
   std::uint64_t run = 0;
   std::string out;
 };
@@ -29,10 +29,11 @@ void add_track_command(CLI::App& app) {
   cmd->add_option("--meas", opts->meas, "Measurements (meas.csv: k,x,y)")
       ->required()
       ->check(non_empty_path());
-  auto* scenario_option = cmd->add_option("--scenario", opts->scenario,
-                                          "Embedded scenario (paper, dense) or TOML file: the filter's models")
-                              ->capture_default_str()
-                              ->check(non_empty_path());
+  auto* scenario_option =
+      cmd->add_option("--scenario", opts->scenario,
+                      "Embedded scenario (paper, dense) or TOML file: the filter's models")
+          ->capture_default_str()
+          ->check(non_empty_path());
   cmd->add_option("--filter", opts->filter, "Filter: " + filter_names())->capture_default_str();
   cmd->add_option(
          "--run", opts->run,

@@ -41,4 +41,8 @@ std::string filter_names() {
   return out;
 }
 
+FilterKind default_filter_kind() {
+  return FilterKind::kMixtureGmPhd;
+}
+
 }  // namespace imfphd

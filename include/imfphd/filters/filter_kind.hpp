@@ -22,5 +22,8 @@ FilterKind parse_filter_kind(std::string_view name);
 std::vector<FilterKind> all_filter_kinds();
 // The names joined with ", " (for help texts and errors).
 std::string filter_names();
+// The filter to use when none is named (`imfphd track`): the exact mixture-likelihood GM-PHD, the
+// most accurate across the clutter and outlier study of the README at about IMF-GM-PHD's cost.
+FilterKind default_filter_kind();
 
 }  // namespace imfphd

@@ -10,8 +10,9 @@
 
 // Inlines every call made by a small hot kernel: GCC left pieces of Eigen's fixed-size products
 // and assignments out of line, and which ones depended on the translation unit whose copy of the
-// template the linker kept.
-#if defined(__GNUC__) || defined(__clang__)
+// template the linker kept. Not under the sanitizers: flattening their instrumented code made one
+// test file take 17 minutes to compile, and their build is for checks, not speed.
+#if (defined(__GNUC__) || defined(__clang__)) && !defined(IMFPHD_NO_FLATTEN)
 #define IMFPHD_FLATTEN [[gnu::flatten]]
 #else
 #define IMFPHD_FLATTEN
