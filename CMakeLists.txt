@@ -35,7 +35,10 @@ target_compile_options(imfphd_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshad
 add_library(imfphd_codegen INTERFACE)
 target_compile_options(imfphd_codegen INTERFACE -fno-math-errno -fno-trapping-math)
 if(IMFPHD_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  # GCC's -Wmaybe-uninitialized misfires on instrumented libstdc++ code (std::regex's std::function
+  # at -O1); the release build keeps the warning.
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all
+                      $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
   add_link_options(-fsanitize=address,undefined)
 endif()
 # The checking builds (sanitizers, fuzzers) compile without the hot kernels' forced inlining
@@ -81,7 +84,51 @@ endif()
 
 install(TARGETS imfphd EXPORT imfphdTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
-install(DIRECTORY include/imfphd DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+# The installed API: imfphd/imfphd.hpp and the headers it includes, directly or not. The engine's
+# internals (gm_engine, gating, reduction, grid index, thread pool, ...) are not installed, so they
+# can change without breaking a user's build; the example consumer's test builds against this set.
+set(IMFPHD_INSTALLED_HEADERS
+    include/imfphd/core/compact_vector.hpp
+    include/imfphd/core/error.hpp
+    include/imfphd/core/estimate.hpp
+    include/imfphd/core/truth.hpp
+    include/imfphd/core/types.hpp
+    include/imfphd/experiment/monte_carlo.hpp
+    include/imfphd/experiment/sweep.hpp
+    include/imfphd/filters/filter_kind.hpp
+    include/imfphd/filters/phd_filter.hpp
+    include/imfphd/filters/smc_phd.hpp
+    include/imfphd/gaussian/gaussian.hpp
+    include/imfphd/gaussian/gaussian_mixture.hpp
+    include/imfphd/gaussian/gm_component.hpp
+    include/imfphd/gaussian/kalman.hpp
+    include/imfphd/gaussian/random.hpp
+    include/imfphd/imfphd.hpp
+    include/imfphd/io/estimates_csv.hpp
+    include/imfphd/io/measurements_csv.hpp
+    include/imfphd/io/samples_csv.hpp
+    include/imfphd/io/scenario_edit.hpp
+    include/imfphd/io/scenario_toml.hpp
+    include/imfphd/io/truth_csv.hpp
+    include/imfphd/metrics/gospa.hpp
+    include/imfphd/metrics/ospa.hpp
+    include/imfphd/metrics/run_metrics.hpp
+    include/imfphd/models/birth_model.hpp
+    include/imfphd/models/clutter_model.hpp
+    include/imfphd/models/filter_parameters.hpp
+    include/imfphd/models/measurement_model.hpp
+    include/imfphd/models/motion_model.hpp
+    include/imfphd/models/region.hpp
+    include/imfphd/models/tracking_model.hpp
+    include/imfphd/noise/filter_noise.hpp
+    include/imfphd/noise/mixture_fit.hpp
+    include/imfphd/sim/scenario.hpp
+    include/imfphd/sim/simulate.hpp)
+foreach(header IN LISTS IMFPHD_INSTALLED_HEADERS)
+  get_filename_component(folder ${header} DIRECTORY)
+  string(REGEX REPLACE "^include/" "" folder ${folder})
+  install(FILES ${header} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/${folder})
+endforeach()
 install(EXPORT imfphdTargets NAMESPACE imfphd:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/imfphd)
 configure_package_config_file(cmake/imfphdConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/imfphdConfig.cmake
                               INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/imfphd)

@@ -1,7 +1,7 @@
 #include <benchmark/benchmark.h>
 
 #include "imfphd/noise/mixture_fit.hpp"
-#include "imfphd/sim/random.hpp"
+#include "imfphd/gaussian/random.hpp"
 
 namespace imfphd {
 namespace {

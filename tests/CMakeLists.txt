@@ -52,3 +52,6 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64" AND NOT IMFPHD_SANITIZE)
     endif()
   endforeach()
 endif()
+
+# The folder rules of docs/ARCHITECTURE.md, checked over the #include lines.
+add_test(NAME LayersFollowTheFolderRules COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/check_layers.sh ${PROJECT_SOURCE_DIR})

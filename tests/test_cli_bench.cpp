@@ -8,7 +8,7 @@
 
 #include "cli_harness.hpp"
 #include "figures.hpp"
-#include "imfphd/filters/parallel_for.hpp"
+#include "imfphd/core/parallel_for.hpp"
 
 namespace imfphd {
 namespace {

@@ -5,7 +5,7 @@
 #include <utility>
 
 #include "imfphd/core/compact_vector.hpp"
-#include "imfphd/filters/gm_component.hpp"
+#include "imfphd/gaussian/gm_component.hpp"
 
 namespace imfphd {
 namespace {

@@ -6,7 +6,7 @@
 #include <map>
 
 #include "imfphd/reduction/reduction.hpp"
-#include "imfphd/sim/random.hpp"
+#include "imfphd/gaussian/random.hpp"
 
 namespace imfphd {
 namespace {

@@ -5,7 +5,7 @@
 
 #include "imfphd/core/error.hpp"
 #include "imfphd/noise/filter_noise.hpp"
-#include "imfphd/sim/random.hpp"
+#include "imfphd/gaussian/random.hpp"
 
 namespace imfphd {
 namespace {

@@ -5,7 +5,7 @@
 #include <cmath>
 
 #include "imfphd/filters/gating.hpp"
-#include "imfphd/sim/random.hpp"
+#include "imfphd/gaussian/random.hpp"
 
 namespace imfphd {
 namespace {

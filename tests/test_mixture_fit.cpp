@@ -6,7 +6,7 @@
 
 #include "imfphd/core/error.hpp"
 #include "imfphd/noise/mixture_fit.hpp"
-#include "imfphd/sim/random.hpp"
+#include "imfphd/gaussian/random.hpp"
 
 namespace imfphd {
 namespace {

@@ -7,10 +7,10 @@
 
 #include "imfphd/core/error.hpp"
 #include "imfphd/experiment/monte_carlo.hpp"
-#include "imfphd/filters/parallel_for.hpp"
+#include "imfphd/core/parallel_for.hpp"
 #include "imfphd/filters/phd_filter.hpp"
 #include "imfphd/noise/filter_noise.hpp"
-#include "imfphd/sim/random.hpp"
+#include "imfphd/gaussian/random.hpp"
 
 namespace imfphd {
 namespace {

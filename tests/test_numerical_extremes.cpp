@@ -18,7 +18,7 @@
 
 #include "imfphd/core/error.hpp"
 #include "imfphd/filters/phd_filter.hpp"
-#include "imfphd/sim/random.hpp"
+#include "imfphd/gaussian/random.hpp"
 #include "imfphd/sim/scenario.hpp"
 #include "imfphd/sim/simulate.hpp"
 

@@ -11,8 +11,8 @@
 #include <thread>
 #include <vector>
 
-#include "imfphd/filters/parallel_for.hpp"
-#include "imfphd/filters/thread_pool.hpp"
+#include "imfphd/core/parallel_for.hpp"
+#include "imfphd/core/thread_pool.hpp"
 
 namespace imfphd {
 namespace {

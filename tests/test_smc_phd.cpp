@@ -7,7 +7,7 @@
 #include "imfphd/core/error.hpp"
 #include "imfphd/filters/smc_phd.hpp"
 #include "imfphd/gaussian/gaussian.hpp"
-#include "imfphd/sim/random.hpp"
+#include "imfphd/gaussian/random.hpp"
 #include "imfphd/sim/scenario.hpp"
 
 namespace imfphd {

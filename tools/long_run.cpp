@@ -16,7 +16,7 @@
 #include <string>
 
 #include "imfphd/filters/phd_filter.hpp"
-#include "imfphd/sim/random.hpp"
+#include "imfphd/gaussian/random.hpp"
 #include "imfphd/sim/scenario.hpp"
 #include "imfphd/sim/simulate.hpp"
 

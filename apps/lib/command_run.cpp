@@ -26,7 +26,7 @@
 #include "figures.hpp"
 #include "imfphd/core/error.hpp"
 #include "imfphd/experiment/monte_carlo.hpp"
-#include "imfphd/filters/thread_pool.hpp"
+#include "imfphd/core/thread_pool.hpp"
 #include "imfphd/io/atomic_file.hpp"
 #include "interrupt.hpp"
 #include "option_checks.hpp"

@@ -1,8 +1,6 @@
 // An outside project using the installed imfphd package: simulate one run of the paper's
 // scenario, track it with IMF-GM-PHD and the matched GM-PHD, and print their mean OSPA.
-#include <imfphd/filters/phd_filter.hpp>
-#include <imfphd/metrics/run_metrics.hpp>
-#include <imfphd/sim/simulate.hpp>
+#include <imfphd/imfphd.hpp>  // the whole public API
 #include <iostream>
 
 int main() {

@@ -5,7 +5,7 @@
 #include <cmath>
 
 #include "imfphd/core/error.hpp"
-#include "imfphd/filters/parallel_for.hpp"
+#include "imfphd/core/parallel_for.hpp"
 #include "imfphd/filters/phd_filter.hpp"
 #include "imfphd/sim/simulate.hpp"
 

@@ -4,7 +4,7 @@
 #include <string>
 
 #include "imfphd/core/error.hpp"
-#include "imfphd/sim/random.hpp"
+#include "imfphd/gaussian/random.hpp"
 
 namespace imfphd {
 

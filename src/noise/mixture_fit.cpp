@@ -8,7 +8,7 @@
 
 #include "imfphd/core/error.hpp"
 #include "imfphd/gaussian/gaussian.hpp"
-#include "imfphd/sim/random.hpp"
+#include "imfphd/gaussian/random.hpp"
 
 namespace imfphd {
 

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "imfphd/filters/estimate.hpp"
+#include "imfphd/core/estimate.hpp"
 #include "imfphd/filters/filter_kind.hpp"
 #include "imfphd/metrics/run_metrics.hpp"
 #include "imfphd/noise/mixture_fit.hpp"

@@ -13,7 +13,7 @@
 #include <emmintrin.h>
 #endif
 
-#include "imfphd/filters/parallel_for.hpp"
+#include "imfphd/core/parallel_for.hpp"
 #include "imfphd/gaussian/kalman.hpp"
 #include "imfphd/spatial/grid_index.hpp"
 

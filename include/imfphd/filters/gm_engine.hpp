@@ -20,10 +20,10 @@
 #include <vector>
 
 #include "imfphd/core/buffer_reuse.hpp"
-#include "imfphd/filters/estimate.hpp"
+#include "imfphd/core/estimate.hpp"
 #include "imfphd/filters/gating.hpp"
 #include "imfphd/filters/gm_model.hpp"
-#include "imfphd/filters/parallel_for.hpp"
+#include "imfphd/core/parallel_for.hpp"
 #include "imfphd/reduction/reduction.hpp"
 
 namespace imfphd {

@@ -8,7 +8,7 @@
 #include <thread>
 #include <vector>
 
-#include "imfphd/filters/gm_component.hpp"
+#include "imfphd/gaussian/gm_component.hpp"
 #include "imfphd/models/tracking_model.hpp"
 
 namespace imfphd {

@@ -4,11 +4,11 @@
 #include <memory>
 #include <vector>
 
-#include "imfphd/filters/estimate.hpp"
+#include "imfphd/core/estimate.hpp"
 #include "imfphd/filters/filter_kind.hpp"
-#include "imfphd/filters/gm_component.hpp"
+#include "imfphd/gaussian/gm_component.hpp"
 #include "imfphd/models/tracking_model.hpp"
-#include "imfphd/sim/truth.hpp"
+#include "imfphd/core/truth.hpp"
 
 namespace imfphd {
 

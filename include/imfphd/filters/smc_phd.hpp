@@ -24,7 +24,7 @@
 #include <vector>
 
 #include "imfphd/filters/phd_filter.hpp"
-#include "imfphd/sim/random.hpp"
+#include "imfphd/gaussian/random.hpp"
 
 namespace imfphd {
 

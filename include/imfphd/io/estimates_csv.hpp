@@ -10,7 +10,7 @@
 #include <ostream>
 #include <string>
 
-#include "imfphd/filters/estimate.hpp"
+#include "imfphd/core/estimate.hpp"
 
 namespace imfphd {
 

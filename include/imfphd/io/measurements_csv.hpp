@@ -7,7 +7,7 @@
 #include <ostream>
 #include <string>
 
-#include "imfphd/sim/truth.hpp"
+#include "imfphd/core/truth.hpp"
 
 namespace imfphd {
 

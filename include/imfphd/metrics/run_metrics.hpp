@@ -3,10 +3,10 @@
 #include <vector>
 
 #include "imfphd/core/types.hpp"
-#include "imfphd/filters/estimate.hpp"
+#include "imfphd/core/estimate.hpp"
 #include "imfphd/metrics/gospa.hpp"
 #include "imfphd/metrics/ospa.hpp"
-#include "imfphd/sim/truth.hpp"
+#include "imfphd/core/truth.hpp"
 
 namespace imfphd {
 

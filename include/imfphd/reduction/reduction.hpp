@@ -19,8 +19,8 @@
 #endif
 
 #include "imfphd/core/buffer_reuse.hpp"
-#include "imfphd/filters/gm_component.hpp"
-#include "imfphd/filters/parallel_for.hpp"
+#include "imfphd/gaussian/gm_component.hpp"
+#include "imfphd/core/parallel_for.hpp"
 #include "imfphd/models/filter_parameters.hpp"
 #include "imfphd/reduction/weight_rank.hpp"
 #include "imfphd/spatial/grid_index.hpp"

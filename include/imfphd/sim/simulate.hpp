@@ -2,9 +2,9 @@
 // The simulation stages: scenario -> truth -> measurements (Vo's gen_truth / gen_meas).
 #include <cstdint>
 
-#include "imfphd/sim/random.hpp"
+#include "imfphd/gaussian/random.hpp"
 #include "imfphd/sim/scenario.hpp"
-#include "imfphd/sim/truth.hpp"
+#include "imfphd/core/truth.hpp"
 
 namespace imfphd {
 

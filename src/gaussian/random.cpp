@@ -1,4 +1,4 @@
-#include "imfphd/sim/random.hpp"
+#include "imfphd/gaussian/random.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -12,7 +12,7 @@
 #include <thread>
 #include <vector>
 
-#include "imfphd/filters/thread_pool.hpp"
+#include "imfphd/core/thread_pool.hpp"
 
 namespace imfphd {
 

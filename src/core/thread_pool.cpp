@@ -1,4 +1,4 @@
-#include "imfphd/filters/thread_pool.hpp"
+#include "imfphd/core/thread_pool.hpp"
 
 #include <algorithm>
 #include <charconv>
