@@ -2,12 +2,14 @@
 
 #include <cmath>
 #include <limits>
+#include <string>
 #include <vector>
 
 #include "imfphd/filters/gm_engine.hpp"
 #include "imfphd/filters/phd_filter.hpp"
 #include "imfphd/gaussian/gaussian.hpp"
 #include "imfphd/sim/simulate.hpp"
+#include "three_model_world.hpp"
 
 namespace imfphd {
 namespace {
@@ -23,19 +25,26 @@ void expect_same_components(const std::vector<IntensityComponent>& a,
   }
 }
 
-// Section 3: with L = 1 the IMF fusion and the mixture update are the GM-PHD update.
+// IMF-GM-PHD with either normaliser (sections 3 and 3b): the properties both must have.
+constexpr FilterKind kImfKinds[] = {FilterKind::kImfGmPhd, FilterKind::kImfGmPhdJoint};
+
+// Sections 3 and 3b: with L = 1 the IMF fusion (either normaliser) and the mixture update are the
+// GM-PHD update.
 TEST(ImfGmPhd, WithOneModelEqualsGmPhdOverAWholeRun) {
   Scenario s = paper_scenario();
   s.model.measurement.noise = GaussianMixture::single(Vector::Zero(2), 30.007 * Matrix::Identity(2, 2));
   const auto sim = simulate_run(s, 5, 0);
   auto gm = make_gm_filter(FilterKind::kGmPhdMatched, s.model);
   auto imf = make_gm_filter(FilterKind::kImfGmPhd, s.model);
+  auto joint = make_gm_filter(FilterKind::kImfGmPhdJoint, s.model);
   auto mix = make_gm_filter(FilterKind::kMixtureGmPhd, s.model);
   for (int k = 1; k <= s.scans; ++k) {
     gm->step(sim.measurements.at(k));
     imf->step(sim.measurements.at(k));
+    joint->step(sim.measurements.at(k));
     mix->step(sim.measurements.at(k));
     expect_same_components(imf->intensity(), gm->intensity(), 1e-9, k);
+    expect_same_components(joint->intensity(), gm->intensity(), 1e-9, k);
     expect_same_components(mix->intensity(), gm->intensity(), 1e-9, k);
   }
 }
@@ -49,17 +58,20 @@ TEST(ImfGmPhd, GeneralMatrixWithRowsEqualToWeightsGivesTheDefaultOutput) {
   Matrix T(2, 2);
   T << 0.7, 0.3, 0.7, 0.3;
   general.imf.transition = T;  // a given matrix always takes the general, model-carrying path
-  auto a = make_gm_filter(FilterKind::kImfGmPhd, s.model);
-  auto b = make_gm_filter(FilterKind::kImfGmPhd, general);
-  for (int k = 1; k <= s.scans; ++k) {
-    a->step(sim.measurements.at(k));
-    b->step(sim.measurements.at(k));
-    const auto ca = a->intensity(), cb = b->intensity();
-    ASSERT_EQ(ca.size(), cb.size()) << "scan " << k;
-    EXPECT_FALSE(cb.empty() || cb.front().models.empty()) << "the general path carries model moments";
-    for (std::size_t i = 0; i < ca.size(); ++i) {
-      EXPECT_NEAR(ca[i].w, cb[i].w, 1e-8 * std::max(1.0, ca[i].w));
-      EXPECT_LT((ca[i].m - cb[i].m).norm(), 1e-6);
+  for (const FilterKind kind : kImfKinds) {
+    SCOPED_TRACE(filter_name(kind));
+    auto a = make_gm_filter(kind, s.model);
+    auto b = make_gm_filter(kind, general);
+    for (int k = 1; k <= s.scans; ++k) {
+      a->step(sim.measurements.at(k));
+      b->step(sim.measurements.at(k));
+      const auto ca = a->intensity(), cb = b->intensity();
+      ASSERT_EQ(ca.size(), cb.size()) << "scan " << k;
+      EXPECT_FALSE(cb.empty() || cb.front().models.empty()) << "the general path carries model moments";
+      for (std::size_t i = 0; i < ca.size(); ++i) {
+        EXPECT_NEAR(ca[i].w, cb[i].w, 1e-8 * std::max(1.0, ca[i].w));
+        EXPECT_LT((ca[i].m - cb[i].m).norm(), 1e-6);
+      }
     }
   }
 }
@@ -85,13 +97,16 @@ TEST(ImfGmPhd, PersistentRegimeMatrixCarriesNormalisedModelProbabilities) {
   s.model.imf.transition = T;
   s.noise_fit.oracle = true;  // the matrix names the scenario's own noise components
   const auto sim = simulate_run(s, 5, 2);
-  auto f = make_gm_filter(FilterKind::kImfGmPhd, s.model);
-  for (int k = 1; k <= s.scans; ++k) {
-    f->step(sim.measurements.at(k));
-    for (const auto& c : f->intensity()) {
-      ASSERT_EQ(c.models.size(), 2u);
-      EXPECT_NEAR(c.models[0].theta + c.models[1].theta, 1.0, 1e-9);
-      EXPECT_TRUE(std::isfinite(c.w));
+  for (const FilterKind kind : kImfKinds) {
+    SCOPED_TRACE(filter_name(kind));
+    auto f = make_gm_filter(kind, s.model);
+    for (int k = 1; k <= s.scans; ++k) {
+      f->step(sim.measurements.at(k));
+      for (const auto& c : f->intensity()) {
+        ASSERT_EQ(c.models.size(), 2u);
+        EXPECT_NEAR(c.models[0].theta + c.models[1].theta, 1.0, 1e-9);
+        EXPECT_TRUE(std::isfinite(c.w));
+      }
     }
   }
 }
@@ -103,71 +118,44 @@ TEST(ImfGmPhd, TinyCovariancesAndFarOutliersGiveFiniteWeightsAndProbabilities) {
   model.gating.enabled = false;
   Matrix T(2, 2);
   T << 0.9, 0.1, 0.2, 0.8;
-  for (bool general : {false, true}) {
-    TrackingModel m = model;
-    if (general) m.imf.transition = T;
-    auto f = make_gm_filter(FilterKind::kImfGmPhd, m);
-    IntensityComponent prior;
-    prior.w = 1.0;
-    prior.m = Vector{{0.0, 0.0, 0.0, 0.0}};
-    prior.P = 1e-8 * Matrix::Identity(4, 4);
-    f->set_intensity({prior});
-    MeasurementSet Z(2, 3);
-    Z << 1e6, 0.0, -1e6, 1e6, 0.0, 3.0;
-    for (int scan = 0; scan < 3; ++scan) {
-      f->predict();
-      f->update(Z);
-      for (const auto& c : f->intensity()) {
-        EXPECT_TRUE(std::isfinite(c.w));
-        EXPECT_TRUE(c.m.allFinite());
-        EXPECT_TRUE(c.P.allFinite());
-        for (const auto& mu : c.models) EXPECT_TRUE(std::isfinite(mu.theta));
+  for (const FilterKind kind : kImfKinds)
+    for (bool general : {false, true}) {
+      SCOPED_TRACE(std::string(filter_name(kind)) + (general ? ", general matrix" : ", default matrix"));
+      TrackingModel m = model;
+      if (general) m.imf.transition = T;
+      auto f = make_gm_filter(kind, m);
+      IntensityComponent prior;
+      prior.w = 1.0;
+      prior.m = Vector{{0.0, 0.0, 0.0, 0.0}};
+      prior.P = 1e-8 * Matrix::Identity(4, 4);
+      f->set_intensity({prior});
+      MeasurementSet Z(2, 3);
+      Z << 1e6, 0.0, -1e6, 1e6, 0.0, 3.0;
+      for (int scan = 0; scan < 3; ++scan) {
+        f->predict();
+        f->update(Z);
+        for (const auto& c : f->intensity()) {
+          EXPECT_TRUE(std::isfinite(c.w));
+          EXPECT_TRUE(c.m.allFinite());
+          EXPECT_TRUE(c.P.allFinite());
+          for (const auto& mu : c.models) EXPECT_TRUE(std::isfinite(mu.theta));
+        }
+        f->reduce();
       }
-      f->reduce();
     }
-  }
 }
 
 // The engine's IMF update, built in the log domain, with terms skipped below T and the peak's
 // exp left out, against section 3 steps 3-5 written out directly for three noise models: each
 // (component, measurement) term's weight sum_u theta^u w^u and mean sum_u theta^u m^u.
 TEST(ImfGmPhd, UpdateOfThreeModelsEqualsTheSectionThreeFormulas) {
-  GmModel<4, 2> model = GmModel<4, 2>::from(paper_scenario().model);
-  model.noise.clear();
-  const double delta[3] = {0.5, 0.3, 0.2};
-  const double mu[3][2] = {{0.0, 0.0}, {1.5, -0.5}, {-3.0, 2.0}};
-  const double variance[3] = {1.0, 4.0, 25.0};
-  for (int u = 0; u < 3; ++u) {
-    NoiseTerm<4, 2> n;
-    n.delta = delta[u];
-    n.mu << mu[u][0], mu[u][1];
-    n.R = variance[u] * MeasurementCovariance<2>::Identity();
-    n.R(0, 1) = n.R(1, 0) = 0.3 * variance[u];
-    model.noise.push_back(n);
-  }
-  model.transition = Matrix(3, 3);
-  for (int l = 0; l < 3; ++l)
-    for (int u = 0; u < 3; ++u) model.transition(l, u) = delta[u];
-  model.kappa = 1e-4;
-  model.reduction.prune_threshold = 0.0;  // every term is kept, so the order is known
-  model.gate_threshold = std::numeric_limits<double>::infinity();
-  model.brute_force = true;
+  const GmModel<4, 2> model = testing::three_model_engine_model();
   GmPhdEngine<4, 2> engine(model, GmUpdateRule::kImf);
-
-  std::vector<GmComponent<4>> prior(3);
-  const double w[3] = {0.9, 0.05, 2e-3};
-  const double x[3][4] = {{20.0, 1.0, 30.0, -1.0}, {24.0, 0.0, 28.0, 0.5}, {60.0, -2.0, 10.0, 0.0}};
-  for (int j = 0; j < 3; ++j) {
-    prior[static_cast<std::size_t>(j)].w = w[j];
-    prior[static_cast<std::size_t>(j)].m << x[j][0], x[j][1], x[j][2], x[j][3];
-    StateCovariance<4> P = StateCovariance<4>::Identity() * (4.0 + 3.0 * j);
-    P(0, 1) = P(1, 0) = P(2, 3) = P(3, 2) = 0.5;
-    prior[static_cast<std::size_t>(j)].P = P;
-    prior[static_cast<std::size_t>(j)].label = static_cast<Label>(j + 1);
-  }
+  const std::vector<GmComponent<4>> prior = testing::three_priors();
+  const double* delta = testing::kThreeDelta;
+  const double* w = testing::kThreeWeights;
   engine.components() = prior;
-  MeasurementColumns<2> Z(2, 4);
-  Z << 21.0, 25.0, 58.0, 100.0, 29.0, 27.5, 11.0, 150.0;
+  const MeasurementColumns<2> Z = testing::four_measurements();
   engine.update(Z);
 
   // q[j][i][u] = N(z_i; H m_j + mu_u, H P_j H' + R_u), from the library's own Gaussian density.

@@ -21,9 +21,9 @@
 
 #include "imfphd/core/buffer_reuse.hpp"
 #include "imfphd/core/estimate.hpp"
+#include "imfphd/core/parallel_for.hpp"
 #include "imfphd/filters/gating.hpp"
 #include "imfphd/filters/gm_model.hpp"
-#include "imfphd/core/parallel_for.hpp"
 #include "imfphd/reduction/reduction.hpp"
 
 namespace imfphd {
@@ -596,30 +596,44 @@ class GmPhdEngine {
         s.weight[p - p0] = 0.0;
         continue;
       }
-      // Model likelihoods Lambda^u = c_u N(z; eta^u, S^u), normalised in the log domain. A model
-      // whose update failed contributes nothing (theta^u = 0).
-      // theta^u = exp(l_u - peak) / sum_v exp(l_v - peak), l_u = log Lambda^u.
-      double peak = ninf;
-      for (std::size_t u = 0; u < L; ++u) {
-        theta[u] = s.gains[u].valid ? s.log_prior[u] + log_q[u] : ninf;
-        peak = std::max(peak, theta[u]);
-      }
+      const double peak = log_model_likelihoods<LS>(theta, s, log_q);
       double w = std::numeric_limits<double>::quiet_NaN();  // no finite Lambda: not a term at all
       if (std::isfinite(peak)) {
-        double total = 0.0;
-        // The peak's own term is exp(0) = 1 exactly, so its exp is not called.
-        for (std::size_t u = 0; u < L; ++u)
-          total += theta[u] = theta[u] == peak ? 1.0 : std::exp(theta[u] - peak);
+        model_probabilities<LS>(theta, peak);
         w = 0.0;
-        for (std::size_t u = 0; u < L; ++u) {
-          theta[u] /= total;
+        for (std::size_t u = 0; u < L; ++u)
           if (theta[u] > 0.0) w += theta[u] * std::exp(log_w_[j] + log_q[u] - log_denominator_[zi * L + u]);
-        }
       }
       s.weight[p - p0] = w;
       kept |= w >= T;  // no branch: whether a term is kept is a coin toss
     }
     return kept;
+  }
+
+  // Section 3 step 4: the log model likelihoods l_u = log Lambda^u = log c_u + log q^u of one pair
+  // into theta (-inf for a model whose update failed, so it gets theta^u = 0); returns the largest.
+  template <std::size_t LS>
+  double log_model_likelihoods(double* theta, const EmitScratch& s, const double* log_q) const {
+    const std::size_t L = model_count<LS>();
+    double peak = -std::numeric_limits<double>::infinity();
+    for (std::size_t u = 0; u < L; ++u) {
+      theta[u] = s.gains[u].valid ? s.log_prior[u] + log_q[u] : -std::numeric_limits<double>::infinity();
+      peak = std::max(peak, theta[u]);
+    }
+    return peak;
+  }
+
+  // The model probabilities theta^u = exp(l_u - peak) / sum_v exp(l_v - peak), in place of the log
+  // likelihoods, given their finite peak; returns the sum (at least 1). The peak's own term is
+  // exp(0) = 1 exactly, so its exp is not called.
+  template <std::size_t LS>
+  double model_probabilities(double* theta, double peak) const {
+    const std::size_t L = model_count<LS>();
+    double total = 0.0;
+    for (std::size_t u = 0; u < L; ++u)
+      total += theta[u] = theta[u] == peak ? 1.0 : std::exp(theta[u] - peak);
+    for (std::size_t u = 0; u < L; ++u) theta[u] /= total;
+    return total;
   }
 
   // Section 3b, the joint normaliser: theta^u = Lambda^u / sum_v Lambda^v as in IMF, and the
@@ -629,17 +643,12 @@ class GmPhdEngine {
   bool joint_weights(std::size_t j, std::size_t p0, std::size_t p1, EmitScratch& s) const {
     const std::size_t L = model_count<LS>();
     const double T = model_.reduction.prune_threshold;
-    const double ninf = -std::numeric_limits<double>::infinity();
     const double log_L = std::log(static_cast<double>(L));
     bool kept = false;
     for (std::size_t p = p0; p < p1; ++p) {
       const double* log_q = pairs_.log_q_of(p);
       double* theta = s.theta.data() + (p - p0) * L;
-      double peak = ninf;  // the largest log Lambda^u of a model whose update is valid
-      for (std::size_t u = 0; u < L; ++u) {
-        theta[u] = s.gains[u].valid ? s.log_prior[u] + log_q[u] : ninf;
-        peak = std::max(peak, theta[u]);
-      }
+      const double peak = log_model_likelihoods<LS>(theta, s, log_q);
       if (!std::isfinite(peak)) {  // no finite Lambda: not a term at all
         s.weight[p - p0] = std::numeric_limits<double>::quiet_NaN();
         continue;
@@ -650,10 +659,7 @@ class GmPhdEngine {
         s.weight[p - p0] = 0.0;
         continue;
       }
-      double total = 0.0;
-      for (std::size_t u = 0; u < L; ++u)
-        total += theta[u] = theta[u] == peak ? 1.0 : std::exp(theta[u] - peak);
-      for (std::size_t u = 0; u < L; ++u) theta[u] /= total;
+      const double total = model_probabilities<LS>(theta, peak);
       const double w = std::exp(log_scale + peak + std::log(total));
       s.weight[p - p0] = w;
       kept |= w >= T;
