@@ -38,12 +38,7 @@ void add_eval_command(CLI::App& app) {
   cmd->add_option("--est", opts->est, "Estimates (est.csv; only k,px,py are needed)")
       ->required()
       ->check(non_empty_path());
-  cmd->add_option("--c", opts->c, "OSPA/GOSPA cut-off c")
-      ->capture_default_str()
-      ->check(number_in(0.0, false));
-  cmd->add_option("--p", opts->p, "OSPA/GOSPA order p")
-      ->capture_default_str()
-      ->check(number_in(1.0, true, 1e6));
+  add_metric_options(*cmd, opts->c, opts->p);
   cmd->add_option("--out", opts->out,
                   "Per-scan metrics CSV, columns k,ospa,ospa_loc,ospa_card,gospa,gospa_loc,gospa_missed,"
                   "gospa_false,card_true,card_est (default: next to --est, named <est>.metrics.csv)")

@@ -18,7 +18,6 @@
 #include "figures.hpp"
 #include "imfphd/core/error.hpp"
 #include "imfphd/experiment/sweep.hpp"
-#include "imfphd/core/thread_pool.hpp"
 #include "imfphd/io/atomic_file.hpp"
 #include "interrupt.hpp"
 #include "option_checks.hpp"
@@ -101,22 +100,13 @@ void add_sweep_command(CLI::App& app) {
   cmd->add_option("--runs", opts->runs, "Monte Carlo runs per point")
       ->capture_default_str()
       ->check(integer_in(1, kMaxRuns));
-  cmd->add_option(
-         "--threads", opts->threads,
-         "Worker threads, each running whole runs; at most the CPUs the process may run on (default: those" +
-             (hardware_threads() > 0 ? ", " + std::to_string(hardware_threads()) : std::string()) + ")")
-      ->check(integer_in(1, kMaxThreads));
+  add_run_threads_option(*cmd, opts->threads);
   cmd->add_option("--seed", opts->seed, "Master seed, the same at every point")
       ->capture_default_str()
       ->check(integer_in(0, kMaxUint64));
   auto* filters = cmd->add_option("--filters", opts->filters,
                                   "Comma-separated filters (default: all): " + filter_names());
-  cmd->add_option("--c", opts->c, "OSPA/GOSPA cut-off c")
-      ->capture_default_str()
-      ->check(number_in(0.0, false));
-  cmd->add_option("--p", opts->p, "OSPA/GOSPA order p")
-      ->capture_default_str()
-      ->check(number_in(1.0, true, 1e6));
+  add_metric_options(*cmd, opts->c, opts->p);
   cmd->add_option("--out", opts->out,
                   "Output folder (created if missing; files of an earlier sweep there that this one does not "
                   "rewrite are removed)")

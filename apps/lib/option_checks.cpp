@@ -9,6 +9,7 @@
 #include <system_error>
 
 #include "imfphd/core/error.hpp"
+#include "imfphd/core/thread_pool.hpp"
 #include "imfphd/io/atomic_file.hpp"
 #include "imfphd/metrics/run_metrics.hpp"
 
@@ -177,6 +178,19 @@ void check_output_file_option(const std::string& option, const std::filesystem::
     break;
   }
   check_output_file(out);
+}
+
+void add_metric_options(CLI::App& cmd, double& c, double& p) {
+  cmd.add_option("--c", c, "OSPA/GOSPA cut-off c")->capture_default_str()->check(number_in(0.0, false));
+  cmd.add_option("--p", p, "OSPA/GOSPA order p")->capture_default_str()->check(number_in(1.0, true, 1e6));
+}
+
+void add_run_threads_option(CLI::App& cmd, std::size_t& threads) {
+  cmd.add_option(
+         "--threads", threads,
+         "Worker threads, each running whole runs; at most the CPUs the process may run on (default: those" +
+             (hardware_threads() > 0 ? ", " + std::to_string(hardware_threads()) : std::string()) + ")")
+      ->check(integer_in(1, kMaxThreads));
 }
 
 }  // namespace imfphd::cli

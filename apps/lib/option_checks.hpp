@@ -52,6 +52,12 @@ std::vector<FilterKind> parse_filter_list(const std::string& option, const std::
 // underflows, say): a bad command line, found before any file is read.
 void check_metric_options(double c, double p);
 
+// --c and --p, the OSPA/GOSPA cut-off and order, with their range checks (run, sweep, eval).
+void add_metric_options(CLI::App& cmd, double& c, double& p);
+
+// --threads of the Monte Carlo commands (run, sweep): worker threads, each running whole runs.
+void add_run_threads_option(CLI::App& cmd, std::size_t& threads);
+
 // "lo..hi" for option help.
 std::string range_text(std::uint64_t lo, std::uint64_t hi);
 
